@@ -1,0 +1,55 @@
+"""Environments: ``discodance.envs.make(name)``.
+
+Names: ``maze/empty``, ``maze/y``, ``maze/w``, ``maze/s``, ``maze/bottleneck`` (the paper's
+2D mazes) or ``maze/<path to a map file>`` (a maze you drew; see docs/environments.md).
+"""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+
+from discodance.envs.base import Env, EnvState
+from discodance.envs.layouts import PAPER_MAZES, MazeLayout, load_maze_file, paper_layout
+from discodance.envs.maze2d import Maze2D
+from discodance.errors import ConfigError
+
+__all__ = ["Env", "EnvState", "Maze2D", "MazeLayout", "make", "known_envs", "maze_level"]
+
+
+def known_envs() -> list[str]:
+    return [f"maze/{m}" for m in PAPER_MAZES]
+
+
+def make(name: str, episode_length: int | None = None, action_range: float | None = None) -> Env:
+    """Build an environment by name; ``episode_length`` and ``action_range`` override its defaults."""
+    if episode_length is not None and episode_length < 1:
+        raise ConfigError(f"episode_length must be a positive number of steps, got {episode_length}")
+    if action_range is not None and not action_range > 0:
+        raise ConfigError(f"action_range must be positive, got {action_range}")
+    family, _, rest = name.partition("/")
+    if family == "maze" and rest:
+        if rest in PAPER_MAZES:
+            layout = paper_layout(rest)
+        elif Path(rest).suffix or "/" in rest or Path(rest).exists():
+            layout = load_maze_file(rest)
+        else:
+            raise _unknown(name)
+        return Maze2D(layout, name, episode_length=episode_length, action_range=action_range)
+    raise _unknown(name)
+
+
+def maze_level(name: str) -> str:
+    """The paper's difficulty level of an environment name: 'easy' (5x5 mazes), 'hard'
+    (Bottleneck) or 'custom' (a user map)."""
+    maze = name.partition("/")[2]
+    if maze == "bottleneck":
+        return "hard"
+    return "easy" if maze in PAPER_MAZES else "custom"
+
+
+def _unknown(name: str) -> ConfigError:
+    close = difflib.get_close_matches(name, known_envs(), n=3)
+    hint = f" Did you mean {' or '.join(close)}?" if close else ""
+    return ConfigError(f"unknown environment {name!r}.{hint} Known: {', '.join(known_envs())}, "
+                       f"or maze/<path to a map file>.")

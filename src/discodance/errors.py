@@ -1,0 +1,21 @@
+"""The errors discodance raises for bad input. The CLI prints them as one line and exits non-zero."""
+
+
+class DiscoDanceError(Exception):
+    """Base class: a problem the user can fix; the message names it and the way out."""
+
+
+class ConfigError(DiscoDanceError):
+    """An unknown name or an impossible value in the configuration or the command line."""
+
+
+class MazeFileError(DiscoDanceError):
+    """A malformed maze map; the message names the line and column."""
+
+
+class CheckpointError(DiscoDanceError):
+    """A missing, corrupt or mismatched checkpoint or run directory."""
+
+
+class TrainingDiverged(DiscoDanceError):
+    """A NaN or infinity appeared in training; the last good checkpoint is kept."""
