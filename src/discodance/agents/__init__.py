@@ -1,0 +1,1 @@
+"""Agents: networks, the SAC core and the reward equations."""

@@ -1,0 +1,102 @@
+"""Figures: the paper's skill plot and the coverage-over-training curve."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only; no display needed
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+GUIDE_COLOR = "#d62728"
+
+
+def draw_walls(ax, env) -> None:
+    for (x0, y0), (x1, y1) in np.asarray(env.walls):
+        ax.plot([x0, x1], [y0, y1], color="black", lw=2.0, solid_capstyle="round", zorder=3)
+    (xmin, xmax), (ymin, ymax) = env.extent
+    ax.set_xlim(xmin - 0.1, xmax + 0.1)
+    ax.set_ylim(ymin - 0.1, ymax + 0.1)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def skill_colors(n: int):
+    cmap = plt.get_cmap("hsv")
+    return [cmap(i / max(n, 1)) for i in range(n)]
+
+
+def draw_skills(ax, env, positions, active, guide: int | None, title: str = "") -> None:
+    """Every active skill's rollouts (K, E, T+1, 2) in its own colour, the guide bold red."""
+    draw_walls(ax, env)
+    skills = np.nonzero(active)[0]
+    colors = skill_colors(len(skills))
+    for color, k in zip(colors, skills):
+        if guide is not None and k == guide:
+            continue
+        for path in positions[k]:
+            ax.plot(path[:, 0], path[:, 1], color=color, lw=0.8, alpha=0.8, zorder=1)
+    if guide is not None and guide >= 0 and active[guide]:
+        for path in positions[guide]:
+            ax.plot(path[:, 0], path[:, 1], color=GUIDE_COLOR, lw=2.6, zorder=2)
+    start = positions[skills[0], 0, 0] if len(skills) else None
+    if start is not None:
+        ax.plot(*start, marker="o", color="black", ms=4, zorder=4)
+    ax.set_title(title, fontsize=9)
+
+
+def skills_figure(env, positions, active, guides, titles, path: Path, suptitle: str = "") -> Path:
+    """One panel per seed: positions (S, K, E, T+1, 2), active (S, K), guides (S,)."""
+    n = len(positions)
+    cols = min(n, 5)
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(max(3.2 * cols, 4.5), 3.3 * rows + 0.6), squeeze=False)
+    for i, ax in enumerate(axes.flat):
+        if i < n:
+            draw_skills(ax, env, positions[i], active[i], guides[i], titles[i])
+        else:
+            ax.axis("off")
+    if suptitle:
+        fig.suptitle(textwrap.fill(suptitle, width=int(14 * max(3.2 * cols, 4.5))), fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return Path(path)
+
+
+def coverage_curve(rows: list[dict], path: Path, label: str = "", ax=None, color=None) -> Path | None:
+    """Mean coverage over seeds against env steps, shaded between the seeds' min and max.
+
+    ``rows`` are coverage.csv rows (chunk, seed, env_steps, coverage).
+    """
+    if not rows:
+        return None
+    by_chunk: dict[int, list] = {}
+    for r in rows:
+        by_chunk.setdefault(int(r["chunk"]), []).append((float(r["env_steps"]), float(r["coverage"])))
+    chunks = sorted(by_chunk)
+    steps = np.array([np.mean([s for s, _ in by_chunk[c]]) for c in chunks])
+    cov = [np.array([v for _, v in by_chunk[c]]) for c in chunks]
+    mean = np.array([c.mean() for c in cov])
+    std = np.array([c.std(ddof=1) if len(c) > 1 else 0.0 for c in cov])
+    own = ax is None
+    if own:
+        fig, ax = plt.subplots(figsize=(5, 3.4))
+    n_seeds = max(len(c) for c in cov)
+    line, = ax.plot(steps, mean, color=color, label=f"{label} ({n_seeds} seeds)" if label else f"{n_seeds} seeds")
+    ax.fill_between(steps, mean - std, mean + std, color=line.get_color(), alpha=0.2, lw=0)
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("state coverage (%)")
+    ax.set_ylim(0, 100)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    if own:
+        ax.set_title("coverage during training (mean ± std over seeds)", fontsize=9)
+        fig.tight_layout()
+        fig.savefig(path, dpi=130)
+        plt.close(fig)
+    return Path(path)

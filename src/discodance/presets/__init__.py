@@ -1,0 +1,48 @@
+"""The paper's experiments as named presets (Appendix D.3; docs/presets.md).
+
+``resolve(env, method, overrides)`` layers: Config defaults -> the paper's settings for
+this (method, environment) -> the user's overrides, and validates the result.
+"""
+
+from __future__ import annotations
+
+import difflib
+
+from discodance.envs import maze_level
+from discodance.errors import ConfigError
+from discodance.train.config import METHODS, Config, check_keys
+
+# Pretraining budget per maze level (Appendix D.3): 2M frames easy/normal, 5M hard.
+BUDGET = {"easy": 2_000_000, "hard": 5_000_000, "custom": 2_000_000}
+# Fixed skill counts of the discrete baselines (Appendix D.3): 50 easy/normal, 70 hard.
+BASELINE_SKILLS = {"easy": 50, "hard": 70, "custom": 50}
+
+
+def paper_preset(method: str, env: str) -> dict:
+    """The settings the paper uses for ``method`` on ``env`` (2D mazes)."""
+    level = maze_level(env)
+    preset = {"env": env, "method": method, "steps": BUDGET[level],
+              "hidden_dim": 128, "batch_size": 64, "entropy_coef": 0.2, "lr": 3e-4, "discount": 0.99}
+    if method == "disco-dance":
+        preset.update(skills=30, guide=True, grow=True, priority="proportional")
+    elif method == "diayn":
+        preset.update(skills=BASELINE_SKILLS[level], max_skills=BASELINE_SKILLS[level],
+                      guide=False, grow=False, priority="uniform")
+    return preset
+
+
+def resolve(env: str, method: str, overrides: dict | None = None) -> Config:
+    """The run's configuration: paper preset for (method, env), then ``overrides``."""
+    if method not in METHODS:
+        close = difflib.get_close_matches(method, METHODS, n=2)
+        hint = f" Did you mean {' or '.join(close)}?" if close else ""
+        raise ConfigError(f"unknown method {method!r}.{hint} Known: {', '.join(METHODS)}")
+    overrides = dict(overrides or {})
+    check_keys(overrides)
+    values = Config().to_dict()
+    values.update(paper_preset(method, env))
+    values.update(overrides)
+    cfg = Config(**values)
+    if "max_skills" not in overrides and cfg.skills > cfg.max_skills:
+        cfg = cfg.replace(max_skills=cfg.skills)
+    return cfg.validated()

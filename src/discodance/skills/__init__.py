@@ -1,0 +1,1 @@
+"""The discrete skill set and the guide-skill selection."""

@@ -1,0 +1,1 @@
+"""Training: the compiled chunks, the host loop, checkpoints and logs."""

@@ -1,0 +1,285 @@
+"""The host loop: runs compiled chunks, grows skill sets, evaluates, logs and checkpoints.
+
+A run is a directory (docs/runs.md). The loop works in chunks of ``check_every`` training
+steps; after each it checks the growth rule, and on schedule evaluates coverage and writes
+a checkpoint. Everything the loop decides depends only on the state and the chunk index,
+so a run resumed from a checkpoint continues exactly as if it had never stopped.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from discodance import envs
+from discodance.errors import CheckpointError, ConfigError, TrainingDiverged
+from discodance.eval.coverage import coverage_counts
+from discodance.train import checkpoint as ckpt
+from discodance.train.config import Config
+from discodance.train.engine import Engine
+from discodance.train.logger import RunLog
+
+CONFIG = "config.json"
+LOSSES = ("disc_loss", "critic_loss", "actor_loss", "q")
+# fold_in tags that separate the random streams of a seed
+_INIT, _GROW, _EVAL = 0, 1, 2
+
+
+@dataclass
+class Run:
+    """A run directory with its config, environment and compiled engine."""
+
+    dir: Path
+    cfg: Config
+    env: object
+    engine: Engine
+
+    @property
+    def seeds(self) -> list[int]:
+        return [self.cfg.seed + i for i in range(self.cfg.seeds)]
+
+    def keys(self, purpose: int, chunk: int = 0):
+        return jnp.stack([jax.random.fold_in(jax.random.fold_in(jax.random.PRNGKey(s), purpose), chunk)
+                          for s in self.seeds])
+
+
+def make_env(cfg: Config):
+    return envs.make(cfg.env, episode_length=cfg.episode_length or None, action_range=cfg.action_range or None)
+
+
+def open_run(run_dir: str | Path) -> Run:
+    """Open an existing run directory (for resume, eval and plot)."""
+    run_dir = Path(run_dir)
+    path = run_dir / CONFIG
+    if not path.exists():
+        raise CheckpointError(f"{run_dir} is not a run directory (no {CONFIG}); train one with "
+                              f"`discodance train --out {run_dir}`")
+    try:
+        values = json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise CheckpointError(f"{path} is not valid JSON ({err}); restore it or start a new run") from None
+    cfg = Config.from_dict(values)
+    env = make_env(cfg)
+    return Run(dir=run_dir, cfg=cfg, env=env, engine=Engine(cfg, env))
+
+
+def new_run(cfg: Config, run_dir: str | Path) -> Run:
+    """Create a run directory and write its resolved config."""
+    run_dir = Path(run_dir)
+    if (run_dir / CONFIG).exists():
+        raise ConfigError(f"{run_dir} already holds a run; continue it with `discodance train --resume {run_dir}` "
+                          f"or choose another --out")
+    env = make_env(cfg)  # fail on a bad env before creating anything
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / CONFIG).write_text(cfg.to_json() + "\n")
+    return Run(dir=run_dir, cfg=cfg, env=env, engine=Engine(cfg, env))
+
+
+def load_state(run: Run):
+    """The run's latest checkpointed state and metadata."""
+    path = ckpt.find(run.dir)
+    if path is None:
+        raise CheckpointError(f"{run.dir} has no checkpoint yet; train it first (or wait for the first "
+                              f"checkpoint, every {run.cfg.checkpoint_every} steps)")
+    template = jax.eval_shape(run.engine.init, run.keys(_INIT))
+    return ckpt.load(path, template)
+
+
+def evaluate(run: Run, state, chunk: int) -> dict:
+    """Coverage per seed from ``eval_episodes`` rollouts of every active skill."""
+    positions = np.asarray(run.engine.evaluate(state, run.keys(_EVAL, chunk)))
+    active = np.asarray(state.skills.active)
+    counts = [coverage_counts(run.env, positions[i][active[i]]) for i in range(len(run.seeds))]
+    visited = np.array([c[0] for c in counts])
+    reachable = counts[0][1]
+    return {"coverage": 100.0 * visited / reachable, "buckets": visited, "reachable": reachable,
+            "positions": positions, "active": active}
+
+
+class Trainer:
+    def __init__(self, run: Run, state, meta: dict):
+        self.run, self.cfg, self.state = run, run.cfg, state
+        self.chunk = meta["chunk"]
+        self.next_eval = meta["next_eval"]
+        self.next_checkpoint = meta["next_checkpoint"]
+        self.last_checkpoint_steps = meta.get("env_steps")
+        self._stop_requested = False
+
+    @classmethod
+    def start(cls, cfg: Config, run_dir) -> "Trainer":
+        run = new_run(cfg, run_dir)
+        state = run.engine.init(run.keys(_INIT))
+        if run.engine.warmup_episodes:
+            state = run.engine.warmup(state)
+        meta = {"chunk": 0, "next_eval": cfg.eval_every, "next_checkpoint": cfg.checkpoint_every}
+        trainer = cls(run, state, meta)
+        trainer.log = RunLog(run.dir, run.seeds)
+        return trainer
+
+    @classmethod
+    def resume(cls, run_dir) -> "Trainer":
+        run = open_run(run_dir)
+        state, meta = load_state(run)
+        trainer = cls(run, state, meta)
+        trainer.log = RunLog(run.dir, run.seeds, resume_after_chunk=meta["chunk"], resume_steps=meta["env_steps"])
+        return trainer
+
+    # ------------------------------------------------------------------ the loop
+    @property
+    def env_steps(self) -> np.ndarray:
+        return np.asarray(self.state.env_steps)
+
+    def done(self) -> bool:
+        return bool((self.env_steps >= self.cfg.steps).all())
+
+    def train(self, progress: bool = True) -> dict:
+        """Train to the budget; returns the final evaluation."""
+        display = Progress(self.cfg, enabled=progress)
+        previous = signal.signal(signal.SIGINT, self._on_interrupt)
+        try:
+            while not self.done():
+                self._train_chunk()
+                progress_steps = int(self.env_steps.min())
+                if progress_steps >= self.next_eval or self.done():
+                    self._evaluate_and_log()
+                    self.next_eval = _next_multiple(progress_steps, self.cfg.eval_every)
+                display.update(self.env_steps, getattr(self, "last_coverage", None),
+                               np.asarray(self.state.skills.n_active))
+                if progress_steps >= self.next_checkpoint or self.done() or self._stop_requested:
+                    self.next_checkpoint = _next_multiple(progress_steps, self.cfg.checkpoint_every)
+                    self.save()
+                if self._stop_requested:
+                    raise KeyboardInterrupt
+        finally:
+            signal.signal(signal.SIGINT, previous)
+            display.close()
+            self.log.close()
+        return self.final_evaluation()
+
+    def _on_interrupt(self, signum, frame):
+        if self._stop_requested:  # a second Ctrl-C: stop now
+            raise KeyboardInterrupt
+        self._stop_requested = True
+        print("\ninterrupt: finishing this chunk and writing a checkpoint (Ctrl-C again to stop at once)",
+              file=sys.stderr)
+
+    def _train_chunk(self) -> None:
+        engine = self.run.engine
+        self.state, metrics = engine.chunk(self.state)
+        self.chunk += 1
+        metrics = {k: np.asarray(v) for k, v in metrics.items()}
+        self._check_finite(metrics)
+        self.log.train(self.chunk, metrics)
+        need = np.asarray(engine.needs_growth(self.state))
+        if need.any():
+            self.state, info = engine.grow(self.state, jnp.asarray(need), self.run.keys(_GROW, self.chunk))
+            n_skills, steps = np.asarray(self.state.skills.n_active), np.asarray(self.state.env_steps)
+            for i in np.nonzero(need)[0]:
+                self.log.growth(self.chunk, self.run.seeds[i], int(steps[i]), int(info["guide"][i]),
+                                int(n_skills[i]), int(info["search_steps"][i]))
+
+    def _check_finite(self, metrics: dict) -> None:
+        for name in LOSSES:
+            bad = ~np.isfinite(metrics[name])
+            if bad.any():
+                seed = self.run.seeds[int(np.argmax(bad))]
+                kept = (f"the last checkpoint (env step {max(self.last_checkpoint_steps)}) is kept in {self.run.dir}"
+                        if self.last_checkpoint_steps else "no checkpoint was written yet")
+                raise TrainingDiverged(
+                    f"training diverged: {name} is {metrics[name][bad][0]} for seed {seed} in chunk {self.chunk}; "
+                    f"{kept}. Lower the learning rate (--set lr=...) and start again, or resume to retry.")
+
+    def _evaluate_and_log(self) -> dict:
+        result = evaluate(self.run, self.state, self.chunk)
+        self.log.coverage(self.chunk, self.env_steps, result["coverage"], result["buckets"], result["reachable"])
+        self.last_coverage = result["coverage"]
+        return result
+
+    def save(self) -> None:
+        steps = [int(s) for s in self.env_steps]
+        meta = {"chunk": self.chunk, "next_eval": self.next_eval, "next_checkpoint": self.next_checkpoint,
+                "env_steps": steps, "seeds": self.run.seeds, "time": time.time()}
+        ckpt.save(self.run.dir, jax.device_get(self.state), meta)
+        self.last_checkpoint_steps = steps
+
+    def final_evaluation(self) -> dict:
+        result = evaluate(self.run, self.state, self.chunk)
+        summary = write_eval(self.run, result, self.env_steps)
+        return summary
+
+
+def write_eval(run: Run, result: dict, env_steps) -> dict:
+    """Write ``eval.json`` (coverage per seed, mean and std) and return it."""
+    cov = np.asarray(result["coverage"], float)
+    summary = {
+        "env": run.cfg.env, "method": run.cfg.method,
+        "seeds": run.seeds, "env_steps": [int(s) for s in env_steps],
+        "coverage": [round(float(c), 4) for c in cov], "buckets": [int(b) for b in result["buckets"]],
+        "reachable_buckets": int(result["reachable"]),
+        "mean": round(float(cov.mean()), 4), "std": round(float(cov.std(ddof=1)) if len(cov) > 1 else 0.0, 4),
+        "n_skills": [int(n) for n in np.asarray(result["active"]).sum(-1)],
+        "eval_episodes": run.cfg.eval_episodes, "deterministic": run.cfg.eval_deterministic,
+    }
+    (run.dir / "eval.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary
+
+
+def _next_multiple(value: int, every: int) -> int:
+    return (value // every + 1) * every
+
+
+class Progress:
+    """A progress bar on a terminal; a log line every 30 s otherwise (files, CI)."""
+
+    def __init__(self, cfg: Config, enabled: bool = True):
+        self.cfg, self.enabled = cfg, enabled
+        self.tty = sys.stderr.isatty()
+        self.start = time.time()
+        self.start_steps = None
+        self.last_line = 0.0
+        self.bar = None
+        if enabled and self.tty:
+            from tqdm import tqdm
+            self.bar = tqdm(total=cfg.steps, unit="step", unit_scale=True, dynamic_ncols=True,
+                            desc=f"{cfg.method} {cfg.env}", file=sys.stderr)
+
+    def update(self, env_steps, coverage, n_skills) -> None:
+        if not self.enabled:
+            return
+        done = int(min(env_steps.min(), self.cfg.steps))
+        if self.start_steps is None:
+            self.start_steps, self.start = done, time.time()
+            return
+        elapsed = max(time.time() - self.start, 1e-9)
+        rate = (done - self.start_steps) / elapsed
+        cov = "-" if coverage is None else f"{np.mean(coverage):.1f}"
+        skills = f"{n_skills.min()}" if n_skills.min() == n_skills.max() else f"{n_skills.min()}-{n_skills.max()}"
+        if self.bar is not None:
+            self.bar.n = done
+            self.bar.set_postfix_str(f"{rate:,.0f} steps/s, coverage {cov}%, skills {skills}", refresh=True)
+        elif time.time() - self.last_line > 30 or done >= self.cfg.steps:
+            self.last_line = time.time()
+            eta = (self.cfg.steps - done) / rate if rate > 0 else math.inf
+            print(f"[{100 * done / self.cfg.steps:5.1f}%] {done:,}/{self.cfg.steps:,} env steps | {rate:,.0f} steps/s"
+                  f" per seed | ETA {_duration(eta)} | coverage {cov}% | skills {skills}", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _duration(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "?"
+    seconds = int(seconds)
+    h, m, s = seconds // 3600, seconds % 3600 // 60, seconds % 60
+    return f"{h}h{m:02d}m" if h else f"{m}m{s:02d}s"
