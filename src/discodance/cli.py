@@ -57,7 +57,9 @@ def cmd_train(args) -> int:
         print("this run already reached its budget", file=sys.stderr)
     summary = trainer.train(progress=not args.no_progress)
     _print_summary(summary)
-    print(f"wrote {trainer.run.dir / 'eval.json'}; figures: discodance plot {trainer.run.dir}")
+    from discodance.train.trainer import write_figures
+    figures = write_figures(trainer.run, trainer.state, trainer.last_result, trainer.run.dir)
+    print(f"wrote {trainer.run.dir / 'eval.json'}, " + ", ".join(str(f) for f in figures))
     return 0
 
 
@@ -88,29 +90,12 @@ def cmd_eval(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    import numpy as np
-
-    from discodance.eval import plots
-    from discodance.train.logger import read_table
-    from discodance.train.trainer import evaluate, load_state, open_run
+    from discodance.train.trainer import evaluate, load_state, open_run, write_figures
 
     run = open_run(args.run_dir)
-    out = Path(args.out or run.dir)
-    out.mkdir(parents=True, exist_ok=True)
     state, meta = load_state(run)
-    result = evaluate(run, state, meta["chunk"])
-    guides = np.where(np.asarray(state.skills.has_guide), np.asarray(state.skills.guide), -1)
-    titles = [f"seed {s}: {c:.1f}% coverage, {int(a.sum())} skills"
-              for s, c, a in zip(run.seeds, result["coverage"], result["active"])]
-    steps = int(np.asarray(state.env_steps).max())
-    skills_png = plots.skills_figure(run.env, result["positions"], result["active"], guides, titles,
-                                     out / "skills.png",
-                                     suptitle=f"{run.cfg.method} on {run.cfg.env} after {steps:,} env steps "
-                                              f"(guide skill in bold red)")
-    print(f"wrote {skills_png}")
-    curve = plots.coverage_curve(read_table(run.dir / "coverage.csv"), out / "coverage.png", label=run.cfg.method)
-    if curve:
-        print(f"wrote {curve}")
+    for path in write_figures(run, state, evaluate(run, state, meta["chunk"]), Path(args.out or run.dir)):
+        print(f"wrote {path}")
     return 0
 
 

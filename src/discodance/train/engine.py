@@ -187,11 +187,16 @@ class Engine:
     def _grow(self, state: TrainState, need, key):
         """Choose a guide, freeze a copy of the policy, add rho skills initialised from it."""
         cfg = self.cfg
-        guide, cost = self._choose_guide(state, key)
         agent = state.agent
-        skills, new = sk.add_skills(state.skills, cfg.growth_threshold, guide)
+        if cfg.guide:
+            guide, cost = self._choose_guide(state, key)
+            skills, new = sk.add_skills(state.skills, cfg.growth_threshold, guide)
+        else:  # a growing skill set without guidance (the paper's curriculum baseline, App. E.4)
+            guide, cost = jnp.asarray(-1, jnp.int32), jnp.asarray(0, jnp.int32)
+            skills, new = sk.add_skills(state.skills, cfg.growth_threshold, state.skills.guide)
+            skills = skills._replace(has_guide=state.skills.has_guide)
         actor, critic, target = agent.actor, agent.critic, agent.target_critic
-        if cfg.new_skill_init == "guide":
+        if cfg.guide and cfg.new_skill_init == "guide":
             actor, critic, target = (copy_skill_rows(p, guide, new) for p in (actor, critic, target))
         grown = state._replace(
             agent=agent._replace(actor=actor, critic=critic, target_critic=target, guide_actor=agent.actor),

@@ -212,9 +212,8 @@ class Trainer:
         self.last_checkpoint_steps = steps
 
     def final_evaluation(self) -> dict:
-        result = evaluate(self.run, self.state, self.chunk)
-        summary = write_eval(self.run, result, self.env_steps)
-        return summary
+        self.last_result = evaluate(self.run, self.state, self.chunk)
+        return write_eval(self.run, self.last_result, self.env_steps)
 
 
 def write_eval(run: Run, result: dict, env_steps) -> dict:
@@ -231,6 +230,24 @@ def write_eval(run: Run, result: dict, env_steps) -> dict:
     }
     (run.dir / "eval.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
+
+
+def write_figures(run: Run, state, result: dict, out: Path) -> list[Path]:
+    """The paper-style skills figure and the coverage curve of a run, as PNG files in ``out``."""
+    from discodance.eval import plots
+    from discodance.train.logger import read_table
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    guides = np.where(np.asarray(state.skills.has_guide), np.asarray(state.skills.guide), -1)
+    titles = [f"seed {s}: {c:.1f}% coverage, {int(a.sum())} skills"
+              for s, c, a in zip(run.seeds, result["coverage"], result["active"])]
+    steps = int(np.asarray(state.env_steps).max())
+    written = [plots.skills_figure(run.env, result["positions"], result["active"], guides, titles,
+                                   out / "skills.png", suptitle=f"{run.cfg.method} on {run.cfg.env} after "
+                                   f"{steps:,} env steps (guide skill in bold red)")]
+    curve = plots.coverage_curve(read_table(run.dir / "coverage.csv"), out / "coverage.png", label=run.cfg.method)
+    return written + ([curve] if curve else [])
 
 
 def _next_multiple(value: int, every: int) -> int:

@@ -1,0 +1,102 @@
+"""The compiled training engine: growth without recompiling, budgets, the guide search."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from discodance.presets import resolve
+from discodance.train.engine import Engine
+from discodance.train.trainer import make_env
+
+
+def engine_for(method="disco-dance", env="maze/bottleneck", **overrides):
+    from conftest import TINY
+    cfg = resolve(env, method, {**TINY, **overrides})
+    return Engine(cfg, make_env(cfg)), cfg
+
+
+def started(engine, seeds=1):
+    keys = jnp.stack([jax.random.PRNGKey(i) for i in range(seeds)])
+    return engine.warmup(engine.init(keys))
+
+
+def test_growth_does_not_recompile_and_new_skills_start_as_the_guide():
+    engine, cfg = engine_for()
+    state = started(engine)
+    state, m = engine.chunk(state)
+    assert int(m["n_skills"][0]) == 4
+    before = int(state.env_steps[0])
+    n_active = int(state.skills.n_active[0])
+    state, info = engine.grow(state, jnp.array([True]), jax.random.PRNGKey(3)[None])
+    guide = int(info["guide"][0])
+    # the guide search is paid for: n skills x M rollouts x (T + R) steps (Appendix D.3)
+    assert int(state.env_steps[0]) - before == n_active * cfg.walk_repeats * (50 + 10) == int(info["search_steps"][0])
+    assert int(state.skills.n_active[0]) == 6 and bool(state.skills.has_guide[0])
+    # new skills 4 and 5 act exactly as the guide right after the growth
+    from discodance.agents import networks as nets
+    actor = jax.tree.map(lambda x: x[0], state.agent.actor)
+    obs = jax.random.uniform(jax.random.PRNGKey(0), (8, 2)) * 9
+    for z in (4, 5):
+        np.testing.assert_array_equal(nets.actor_apply(actor, obs, jnp.full(8, z))[0],
+                                      nets.actor_apply(actor, obs, jnp.full(8, guide))[0])
+    state, m = engine.chunk(state)
+    assert int(m["n_skills"][0]) == 6
+    assert engine.chunk._cache_size() == 1  # the grown skill set reused the compiled chunk
+    assert float(m["guided_share"][0]) > 0  # apprentices are guided once a guide exists
+
+
+def test_a_seed_past_its_budget_is_frozen():
+    engine, cfg = engine_for(seeds=2)
+    state = started(engine, seeds=2)
+    state = state._replace(env_steps=state.env_steps.at[0].set(cfg.steps))
+    before = jax.tree.map(np.asarray, state.agent.actor)
+    replay_size = np.asarray(state.replay.size)
+    state, _ = engine.chunk(state)
+    after = jax.tree.map(np.asarray, state.agent.actor)
+    same = jax.tree.map(lambda a, b: bool((a[0] == b[0]).all()), before, after)
+    moved = jax.tree.map(lambda a, b: bool((a[1] != b[1]).any()), before, after)
+    assert all(jax.tree.leaves(same)) and any(jax.tree.leaves(moved))
+    assert int(state.env_steps[0]) == cfg.steps
+    assert int(state.replay.size[0]) == replay_size[0] and int(state.replay.size[1]) > replay_size[1]
+
+
+def test_diayn_has_a_fixed_uniform_skill_set():
+    paper = resolve("maze/bottleneck", "diayn")
+    assert paper.skills == paper.max_skills == 70 and paper.steps == 5_000_000
+    assert not paper.guide and not paper.grow and paper.priority == "uniform"
+    assert resolve("maze/y", "diayn").skills == 50
+    engine, cfg = engine_for(method="diayn", skills=6, max_skills=6)
+    state = started(engine)
+    state, m = engine.chunk(state)
+    assert not bool(engine.needs_growth(state)[0])
+    assert float(m["r_guide"][0]) == 0.0
+
+
+def test_efficient_random_walk_queues_arrival_states_of_converged_skills():
+    # epsilon tiny: every episode counts as converged and appends R = 10 random steps
+    engine, cfg = engine_for(efficient_walk=True, epsilon=1e-6)
+    state = started(engine)
+    episodes_before = int(state.episodes[0])
+    steps_before = int(state.env_steps[0])
+    queued_before = int(state.queue.valid[0].sum())  # the warm-up episodes qualified too
+    state, _ = engine.chunk(state)
+    episodes = int(state.episodes[0]) - episodes_before
+    assert int(state.env_steps[0]) - steps_before == episodes * (50 + 10)
+    assert int(state.queue.valid[0].sum()) == min(queued_before + episodes * 10, cfg.walk_queue)
+    # growth takes the guide from the queue: no search steps
+    state, info = engine.grow(state, jnp.array([True]), jax.random.PRNGKey(0)[None])
+    assert int(info["search_steps"][0]) == 0
+    assert bool(state.queue.valid[0][state.queue.skill[0] == info["guide"][0]].any())
+
+
+@pytest.mark.parametrize("walk_fraction", [0.0, 0.2])
+def test_guide_search_points(walk_fraction):
+    """With R = 0 the candidates are the skills' terminal states (the 'w/o random walk' ablation)."""
+    engine, cfg = engine_for(walk_fraction=walk_fraction)
+    state = jax.tree.map(lambda x: x[0], started(engine))
+    points, skill_of, valid = engine._guide_search_points(state, jax.random.PRNGKey(0))
+    per_rollout = max(int(round(walk_fraction * 50)), 1)
+    assert points.shape == (cfg.max_skills * cfg.walk_repeats * per_rollout, 2)
+    assert int(valid.sum()) == 4 * cfg.walk_repeats * per_rollout
+    assert (np.asarray(skill_of)[np.asarray(valid)] < 4).all()

@@ -1,0 +1,150 @@
+"""End to end: the command line trains, evaluates, plots, resumes and refuses bad input."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from discodance.cli import main
+
+pytestmark = pytest.mark.slow
+
+
+def settings(tiny, **more):
+    out = []
+    for k, v in {**tiny, **more}.items():
+        if k != "steps":
+            out += ["--set", f"{k}={v}"]
+    return out
+
+
+def checkpoint_arrays(path):
+    with np.load(path) as data:
+        return {k: data[k] for k in data.files if k != "__meta__"}
+
+
+def test_train_eval_plot(tmp_path, tiny, capsys):
+    run = tmp_path / "run"
+    assert main(["train", "--env", "maze/bottleneck", "--steps", "6000", "--out", str(run), "--no-progress",
+                 *settings(tiny)]) == 0
+    for name in ("config.json", "metrics.csv", "coverage.csv", "eval.json", "checkpoint.npz"):
+        assert (run / name).exists(), name
+    assert list((run / "tb").glob("seed_0/events.out.tfevents.*"))
+    summary = json.loads((run / "eval.json").read_text())
+    assert 0 < summary["coverage"][0] <= 100 and summary["reachable_buckets"] == 100
+    assert summary["env_steps"][0] >= 6000
+    assert "coverage" in capsys.readouterr().out
+    assert main(["eval", str(run)]) == 0
+    assert "+-" in capsys.readouterr().out
+    assert main(["plot", str(run)]) == 0
+    assert (run / "skills.png").stat().st_size > 10_000 and (run / "coverage.png").exists()
+
+
+def test_user_drawn_maze(tmp_path, tiny):
+    maze = tmp_path / "corridor.txt"
+    maze.write_text("#########\n#S......#\n#.#####.#\n#.......#\n#########\n")
+    run = tmp_path / "run"
+    assert main(["train", "--env", f"maze/{maze}", "--method", "diayn", "--steps", "2000", "--out", str(run),
+                 "--no-progress", *settings(tiny, skills=5, max_skills=5)]) == 0
+    summary = json.loads((run / "eval.json").read_text())
+    # 10 x 10 buckets of 0.9 x 0.5 over the 9 x 5 map: the two long corridors (x 1..7, rows
+    # y = 1 and 3) touch bucket columns 1..8 in 2 bucket rows each (32), the two connecting
+    # cells (x = 1 and 7, y = 2) 2 columns each in 2 rows (8): 40 reachable buckets
+    assert summary["reachable_buckets"] == 40
+
+
+def test_killed_and_resumed_run_ends_with_the_same_parameters(tmp_path, tiny):
+    """SIGKILL after the first checkpoint, then resume: bit-identical final state."""
+    cmd = [sys.executable, "-m", "discodance.cli", "train", "--env", "maze/bottleneck", "--seeds", "2",
+           "--steps", "12000", "--no-progress", *settings(tiny, checkpoint_every=2000)]
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    whole, killed = tmp_path / "whole", tmp_path / "killed"
+    subprocess.run(cmd + ["--out", str(whole)], check=True, env=env, capture_output=True)
+
+    proc = subprocess.Popen(cmd + ["--out", str(killed)], env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.time() + 300
+    while not (killed / "checkpoint.npz").exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run finished before it could be killed"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    meta = json.loads(bytes(np.load(killed / "checkpoint.npz")["__meta__"]).decode())
+    assert min(meta["env_steps"]) < 12000
+    subprocess.run([sys.executable, "-m", "discodance.cli", "train", "--resume", str(killed), "--no-progress"],
+                   check=True, env=env, capture_output=True)
+
+    a, b = checkpoint_arrays(whole / "checkpoint.npz"), checkpoint_arrays(killed / "checkpoint.npz")
+    assert a.keys() == b.keys()
+    different = [k for k in a if not np.array_equal(a[k], b[k])]
+    assert not different, different[:5]
+    assert json.loads((whole / "eval.json").read_text())["coverage"] == \
+        json.loads((killed / "eval.json").read_text())["coverage"]
+    # the tables hold each chunk once
+    rows = (killed / "metrics.csv").read_text().splitlines()
+    assert len(rows) == len(set(rows)) == len((whole / "metrics.csv").read_text().splitlines())
+
+
+@pytest.mark.parametrize("args,message", [
+    (["train", "--env", "maze/botleneck"], "Did you mean maze/bottleneck"),
+    (["train", "--method", "diyan"], "unknown method 'diyan'. Did you mean diayn"),
+    (["train", "--set", "guide_cof=1"], "unknown setting 'guide_cof'. Did you mean guide_coef"),
+    (["train", "--set", "epsilon=1.5"], "epsilon must lie in (0, 1)"),
+    (["train", "--set", "batch_size=many"], "batch_size='many': expected int"),
+    (["train", "--seeds", "0"], "seeds must be at least 1"),
+    (["eval", "/nonexistent/run"], "is not a run directory"),
+    (["train", "--resume", "/nonexistent/run"], "is not a run directory"),
+])
+def test_bad_input_exits_with_one_clear_message(args, message, capsys):
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+
+
+def test_malformed_maze_file(tmp_path, capsys):
+    maze = tmp_path / "bad.txt"
+    maze.write_text("#####\n#S..#\n#..\n#####\n")
+    assert main(["train", "--env", f"maze/{maze}", "--out", str(tmp_path / "run")]) == 2
+    assert "line 3 column 4: ragged row" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()  # nothing is created for a run that cannot start
+
+
+def test_corrupt_checkpoint_and_existing_run(tmp_path, tiny, capsys):
+    run = tmp_path / "run"
+    assert main(["train", "--steps", "1000", "--out", str(run), "--no-progress", *settings(tiny)]) == 0
+    capsys.readouterr()
+    assert main(["train", "--out", str(run)]) == 2
+    assert "already holds a run" in capsys.readouterr().err
+    good = (run / "checkpoint.npz").read_bytes()
+    (run / "checkpoint.npz").write_bytes(good[: len(good) // 2])
+    assert main(["eval", str(run)]) == 2
+    err = capsys.readouterr().err
+    assert "is corrupt" in err and "checkpoint.prev.npz" not in err or "previous checkpoint" in err
+
+
+def test_nan_in_training_stops_with_the_checkpoint_kept(tmp_path, tiny, monkeypatch):
+    from discodance.errors import TrainingDiverged
+    from discodance.presets import resolve
+    from discodance.train.trainer import Trainer
+
+    cfg = resolve("maze/bottleneck", "disco-dance", {**tiny, "steps": 4000})
+    trainer = Trainer.start(cfg, tmp_path / "run")
+    trainer._train_chunk()
+    trainer.save()
+    saved = (tmp_path / "run" / "checkpoint.npz").read_bytes()
+    real_chunk = trainer.run.engine.chunk
+
+    def poisoned(state):
+        state, metrics = real_chunk(state)
+        return state, {**metrics, "critic_loss": metrics["critic_loss"] * np.nan}
+
+    monkeypatch.setattr(trainer.run.engine, "chunk", poisoned)
+    with pytest.raises(TrainingDiverged, match=r"critic_loss is nan for seed 0 .* last checkpoint"):
+        trainer.train(progress=False)
+    assert (tmp_path / "run" / "checkpoint.npz").read_bytes() == saved
