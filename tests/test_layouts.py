@@ -80,22 +80,14 @@ def test_example_maps_load():
         assert load_maze_file(path).reachable_cells().sum() > 1
 
 
-@pytest.mark.parametrize("text,where,what", [
+BLOCK_MAP_ERRORS = [
     ("####\n#S.#\n#..\n####\n", "line 3 column 4", "ragged row"),
     ("####\n#..#\n####\n", "no start", "'S'"),
     ("#####\n#S#.#\n#####\n", "line 2 column 2", "walled in"),
     ("####\n#Sx#\n####\n", "line 2 column 3", "unknown character 'x'"),
     ("####\n#SS#\n####\n", "line 2 column 2", "more than one start"),
-])
-def test_block_map_errors(tmp_path, text, where, what):
-    path = tmp_path / "bad.txt"
-    path.write_text(text)
-    with pytest.raises(MazeFileError) as err:
-        load_maze_file(path)
-    assert where in str(err.value) and what in str(err.value)
-
-
-@pytest.mark.parametrize("text,where,what", [
+]
+WALL_MAP_ERRORS = [
     ("+---+---+\n| S   . |\n+---+---+-\n", "line 3 column 10", "ragged row"),
     ("+---+---+\n| S | . |\n+---+---+\n| .   . |\n", "line 4", "ends with a '+---+' border"),
     ("+---+---+\n| S x . |\n+---+---+\n", "line 2 column 5", "unknown character 'x'"),
@@ -103,8 +95,11 @@ def test_block_map_errors(tmp_path, text, where, what):
     ("+---+---+\n| S   . \n+---+---+\n", "open to the outside", "close the outer border"),
     ("+---+---+\n| S   # |\n+---+---+\n", "line 2 column 7", "can be reached"),
     ("+---+-*-+\n| S   . |\n+---+---+\n", "line 1 column 7", "wall segment"),
-])
-def test_wall_map_errors(tmp_path, text, where, what):
+]
+
+
+@pytest.mark.parametrize("text,where,what", BLOCK_MAP_ERRORS + WALL_MAP_ERRORS)
+def test_malformed_maps_are_refused_with_line_and_column(tmp_path, text, where, what):
     path = tmp_path / "bad.txt"
     path.write_text(text)
     with pytest.raises(MazeFileError) as err:

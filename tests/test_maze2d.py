@@ -16,21 +16,15 @@ def crossed_walls(path, walls):
     of a wall's end point is not counted: float32 cannot tell such corner passes apart."""
     hits = []
     for p, q in zip(path[:-1], path[1:]):
-        for (ax, ay), (bx, by) in walls:
-            if ax == bx:  # vertical wall at x = ax, y in (ay, by)
-                lo, hi = sorted((ay, by))
-                if (p[0] - ax) * (q[0] - ax) < 0:
-                    t = (ax - p[0]) / (q[0] - p[0])
-                    y = p[1] + t * (q[1] - p[1])
-                    if lo + 1e-4 < y < hi - 1e-4:
-                        hits.append(((ax, ay), (bx, by)))
-            else:
-                lo, hi = sorted((ax, bx))
-                if (p[1] - ay) * (q[1] - ay) < 0:
-                    t = (ay - p[1]) / (q[1] - p[1])
-                    x = p[0] + t * (q[0] - p[0])
-                    if lo + 1e-4 < x < hi - 1e-4:
-                        hits.append(((ax, ay), (bx, by)))
+        for wall in walls:
+            (ax, ay), (bx, by) = wall
+            axis = 0 if ax == bx else 1  # the wall's normal: 0 for a vertical wall
+            line, (lo, hi) = wall[0][axis], sorted((wall[0][1 - axis], wall[1][1 - axis]))
+            if (p[axis] - line) * (q[axis] - line) < 0:
+                t = (line - p[axis]) / (q[axis] - p[axis])
+                along = p[1 - axis] + t * (q[1 - axis] - p[1 - axis])
+                if lo + 1e-4 < along < hi - 1e-4:
+                    hits.append(wall)
     return hits
 
 

@@ -44,6 +44,12 @@ def test_train_eval_plot(tmp_path, tiny, capsys):
     assert "+-" in capsys.readouterr().out
     assert main(["plot", str(run)]) == 0
     assert (run / "skills.png").stat().st_size > 10_000 and (run / "coverage.png").exists()
+    # a finished run can be extended: only its budget may change
+    assert main(["train", "--resume", str(run), "--env", "maze/y"]) == 2
+    assert "cannot change a run on resume" in capsys.readouterr().err
+    assert main(["train", "--resume", str(run), "--steps", "7000", "--no-progress"]) == 0
+    assert json.loads((run / "eval.json").read_text())["env_steps"][0] >= 7000
+    assert json.loads((run / "config.json").read_text())["steps"] == 7000
 
 
 def test_user_drawn_maze(tmp_path, tiny):
@@ -89,6 +95,9 @@ def test_killed_and_resumed_run_ends_with_the_same_parameters(tmp_path, tiny):
     # the tables hold each chunk once
     rows = (killed / "metrics.csv").read_text().splitlines()
     assert len(rows) == len(set(rows)) == len((whole / "metrics.csv").read_text().splitlines())
+    # two runs on one coverage axis
+    assert main(["plot", str(whole), str(killed), "--out", str(tmp_path / "both")]) == 0
+    assert (tmp_path / "both" / "coverage.png").exists()
 
 
 @pytest.mark.parametrize("args,message", [

@@ -10,6 +10,8 @@ from pathlib import Path
 
 from discodance.errors import DiscoDanceError
 
+_TRAIN_DEFAULTS = {"env": "maze/bottleneck", "method": "disco-dance"}
+
 
 def _pin(cpus: str) -> None:
     """Confine this process (all its threads, and those started later) to ``cpus``."""
@@ -30,6 +32,7 @@ def _span(part: str):
 
 
 def cmd_train(args) -> int:
+    from discodance.errors import ConfigError
     from discodance.presets import resolve
     from discodance.train.config import apply_overrides, field_docs
     from discodance.train.trainer import Trainer
@@ -41,7 +44,12 @@ def cmd_train(args) -> int:
             print(f"{name} = {defaults[name]!r}\n    {doc}")
         return 0
     if args.resume:
-        trainer = Trainer.resume(args.resume)
+        ignored = [f"--{f}" for f in ("env", "method", "seeds", "out", "checkpoint_every", "set")
+                   if getattr(args, f) not in (None, [], _TRAIN_DEFAULTS.get(f))]
+        if ignored:
+            raise ConfigError(f"{', '.join(ignored)} cannot change a run on resume (its config.json holds them); "
+                              f"only --steps can raise the budget")
+        trainer = Trainer.resume(args.resume, steps=args.steps)
         print(f"resuming {args.resume} at env step {int(trainer.env_steps.min()):,}", file=sys.stderr)
     else:
         overrides = apply_overrides({}, args.set or [])
@@ -90,11 +98,22 @@ def cmd_eval(args) -> int:
 
 
 def cmd_plot(args) -> int:
+    from discodance.eval import plots
+    from discodance.train.logger import read_table
     from discodance.train.trainer import evaluate, load_state, open_run, write_figures
 
-    run = open_run(args.run_dir)
-    state, meta = load_state(run)
-    for path in write_figures(run, state, evaluate(run, state, meta["chunk"]), Path(args.out or run.dir)):
+    runs = [open_run(d) for d in args.run_dirs]
+    if len(runs) > 1 and not args.out:
+        raise DiscoDanceError("comparing several runs needs --out FOLDER for the joint coverage curve")
+    for run in runs:
+        state, meta = load_state(run)
+        out = Path(args.out or run.dir) if len(runs) == 1 else run.dir
+        for path in write_figures(run, state, evaluate(run, state, meta["chunk"]), out):
+            print(f"wrote {path}")
+    if len(runs) > 1:
+        curves = {f"{r.cfg.method} {r.dir.name}": read_table(r.dir / "coverage.csv") for r in runs}
+        path = plots.compare_coverage(curves, Path(args.out) / "coverage.png",
+                                      title=f"state coverage on {runs[0].cfg.env} (mean ± std over seeds)")
         print(f"wrote {path}")
     return 0
 
@@ -116,13 +135,14 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("train", help="train skills (the paper's preset for the method and environment)")
-    p.add_argument("--env", default="maze/bottleneck", help="maze/empty|y|w|s|bottleneck or maze/<map file>")
-    p.add_argument("--method", default="disco-dance", help="disco-dance or diayn")
+    p.add_argument("--env", default=_TRAIN_DEFAULTS["env"], help="maze/empty|y|w|s|bottleneck or maze/<map file>")
+    p.add_argument("--method", default=_TRAIN_DEFAULTS["method"], help="disco-dance or diayn")
     p.add_argument("--seeds", type=int, help="seeds trained together in this process (default 1)")
     p.add_argument("--steps", type=int, help="env-step budget per seed (default: the paper's)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="any setting; see --list-settings")
     p.add_argument("--out", type=Path, help="run directory (default runs/<env>-<method>-<time>)")
-    p.add_argument("--resume", type=Path, metavar="DIR", help="continue the run in DIR from its last checkpoint")
+    p.add_argument("--resume", type=Path, metavar="DIR", help="continue the run in DIR from its last checkpoint "
+                                                              "(with --steps: raise its budget)")
     p.add_argument("--checkpoint-every", dest="checkpoint_every", type=int, help="env steps between checkpoints")
     p.add_argument("--no-progress", action="store_true", help="no progress display")
     p.add_argument("--list-settings", action="store_true", help="list every setting with its default and meaning")
@@ -134,9 +154,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--deterministic", action="store_true", help="act with the policy mean")
     p.set_defaults(fn=cmd_eval)
 
-    p = sub.add_parser("plot", help="skills figure and coverage curve as PNG")
-    p.add_argument("run_dir", type=Path)
-    p.add_argument("--out", type=Path, help="folder for the figures (default: the run directory)")
+    p = sub.add_parser("plot", help="skills figure and coverage curve as PNG; several runs: one joint curve")
+    p.add_argument("run_dirs", type=Path, nargs="+", metavar="DIR")
+    p.add_argument("--out", type=Path, help="folder for the figures (default: the run directory); with several "
+                                            "runs, where the joint coverage curve goes")
     p.set_defaults(fn=cmd_plot)
 
     p = sub.add_parser("bench", help="training throughput and its share of the machine's matmul rate")

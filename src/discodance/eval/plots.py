@@ -100,3 +100,16 @@ def coverage_curve(rows: list[dict], path: Path, label: str = "", ax=None, color
         fig.savefig(path, dpi=130)
         plt.close(fig)
     return Path(path)
+
+
+def compare_coverage(curves: dict[str, list[dict]], path: Path, title: str = "") -> Path:
+    """Several runs' coverage curves on one axis; ``curves`` maps a label to coverage.csv rows."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(5.5, 3.6))
+    for label, rows in curves.items():
+        coverage_curve(rows, path, label=label, ax=ax)
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return Path(path)

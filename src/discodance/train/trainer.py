@@ -126,8 +126,16 @@ class Trainer:
         return trainer
 
     @classmethod
-    def resume(cls, run_dir) -> "Trainer":
+    def resume(cls, run_dir, steps: int | None = None) -> "Trainer":
+        """Continue a run from its last checkpoint; ``steps`` raises its budget."""
         run = open_run(run_dir)
+        if steps is not None and steps != run.cfg.steps:
+            if steps < run.cfg.steps:
+                raise ConfigError(f"--steps {steps:,} is below the run's budget of {run.cfg.steps:,}; a budget can "
+                                  f"only grow on resume")
+            run.cfg = run.cfg.replace(steps=steps)
+            run.engine = Engine(run.cfg, run.env)
+            (run.dir / CONFIG).write_text(run.cfg.to_json() + "\n")
         state, meta = load_state(run)
         trainer = cls(run, state, meta)
         trainer.log = RunLog(run.dir, run.seeds, resume_after_chunk=meta["chunk"], resume_steps=meta["env_steps"])
