@@ -21,6 +21,7 @@ from discodance.agents.sac import AgentState, act, copy_skill_rows, init_agent, 
 from discodance.skills import skillset as sk
 from discodance.skills.guide_selection import select_guide
 from discodance.train import replay as rb
+from discodance.errors import ConfigError
 from discodance.train.config import Config
 
 
@@ -58,6 +59,9 @@ class Engine:
         self.capacity = cfg.max_skills
         self.obs_dim, self.action_dim = env.obs_dim, env.action_dim
         self.r = env.action_range
+        if cfg.update_every > self.T:
+            raise ConfigError(f"update_every={cfg.update_every} exceeds the episode length {self.T}: no update "
+                              f"would ever run; lower update_every")
         self.episodes_per_chunk = max(1, math.ceil(cfg.check_every / self.T))
         self.warmup_episodes = math.ceil(cfg.seed_steps / self.T)
         self.disc_dim = int(env.position(jnp.zeros(env.obs_dim)).shape[-1])

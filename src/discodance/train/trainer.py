@@ -78,10 +78,11 @@ def new_run(cfg: Config, run_dir: str | Path) -> Run:
     if (run_dir / CONFIG).exists():
         raise ConfigError(f"{run_dir} already holds a run; continue it with `discodance train --resume {run_dir}` "
                           f"or choose another --out")
-    env = make_env(cfg)  # fail on a bad env before creating anything
+    env = make_env(cfg)  # fail on a bad env or setting before creating anything
+    engine = Engine(cfg, env)
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / CONFIG).write_text(cfg.to_json() + "\n")
-    return Run(dir=run_dir, cfg=cfg, env=env, engine=Engine(cfg, env))
+    return Run(dir=run_dir, cfg=cfg, env=env, engine=engine)
 
 
 def load_state(run: Run):
