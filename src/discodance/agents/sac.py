@@ -1,9 +1,9 @@
-"""Soft actor-critic for discrete skills, with the DIAYN discriminator and the guide reward.
+"""Soft actor-critic for skills, with the skill objective and the guide reward.
 
-One call of ``update`` is one gradient step of all three learners, in the order of the
-paper's Algorithm 1 (the skill reward is read off the discriminator before its step):
+One call of ``update`` is one gradient step of all learners, in the order of the paper's
+Algorithm 1 (the skill reward is read off the objective before its step):
 
-1. discriminator: cross-entropy of q(z|s') on the batch; r_skill = log q(z|s') - log p(z)
+1. skill objective (e.g. DIAYN's discriminator): one step on the batch, giving r_skill
 2. guide reward for apprentices: r_guide = -alpha w(z) KL(pi(.|s,z) || pi_guide(.|s,z*))
 3. critic: y = r + gamma (min Q_target(s', a') - beta log pi(a'|s')), twin MSE
 4. actor: beta log pi(a~|s) - min Q(s, a~) with the freshly updated critic
@@ -22,7 +22,8 @@ import jax.numpy as jnp
 import optax
 
 from discodance.agents import networks as nets
-from discodance.agents.rewards import diayn_reward, gaussian_kl, guide_reward
+from discodance.agents.objectives import adam_step
+from discodance.agents.rewards import gaussian_kl, guide_reward
 from discodance.skills.skillset import SkillSet, apprentice_weights
 from discodance.train.replay import Batch
 
@@ -33,26 +34,24 @@ class AgentState(NamedTuple):
     actor: dict
     critic: dict
     target_critic: dict
-    disc: dict
+    objective: dict            # the skill objective's networks and optimiser state
     guide_actor: dict          # frozen copy of the actor taken when the guide was chosen
     actor_opt: optax.OptState
     critic_opt: optax.OptState
-    disc_opt: optax.OptState
 
 
 def make_optimizer(lr: float) -> optax.GradientTransformation:
     return optax.adam(lr)
 
 
-def init_agent(key, obs_dim: int, action_dim: int, disc_dim: int, capacity: int, hidden: int,
+def init_agent(key, obs_dim: int, action_dim: int, objective, capacity: int, hidden: int,
                lr: float) -> AgentState:
-    k_actor, k_critic, k_disc = jax.random.split(key, 3)
+    k_actor, k_critic, k_objective = jax.random.split(key, 3)
     actor = nets.actor_init(k_actor, obs_dim, action_dim, capacity, hidden)
     critic = nets.critic_init(k_critic, obs_dim, action_dim, capacity, hidden)
-    disc = nets.discriminator_init(k_disc, disc_dim, capacity, hidden)
     opt = make_optimizer(lr)
-    return AgentState(actor=actor, critic=critic, target_critic=critic, disc=disc, guide_actor=actor,
-                      actor_opt=opt.init(actor), critic_opt=opt.init(critic), disc_opt=opt.init(disc))
+    return AgentState(actor=actor, critic=critic, target_critic=critic, objective=objective.init(k_objective),
+                      guide_actor=actor, actor_opt=opt.init(actor), critic_opt=opt.init(critic))
 
 
 def sample_action(mu, log_std, key, action_range: float):
@@ -78,30 +77,16 @@ def release_kl_clamp(kl):
     return jnp.where(kl <= 10.0, 1.0, kl)
 
 
-def _adam_step(opt, params, grads, opt_state):
-    updates, opt_state = opt.update(grads, opt_state, params)
-    return optax.apply_updates(params, updates), opt_state
-
-
 def update(agent: AgentState, skills: SkillSet, batch: Batch, key, cfg, action_range: float,
-           disc_input) -> tuple[AgentState, dict]:
-    """One update of discriminator, critic and actor on ``batch``. ``cfg`` is static.
-
-    ``disc_input`` maps observations to the discriminator's input (x, y for the mazes).
-    """
+           objective) -> tuple[AgentState, dict]:
+    """One update of the skill objective, critic and actor on ``batch``. ``cfg`` is static."""
     opt = make_optimizer(cfg.lr)
     k_next, k_new = jax.random.split(key)
     s, a, s2, z = batch.obs, batch.action, batch.next_obs, batch.skill
-    rows = jnp.arange(z.shape[0])
 
-    # 1. discriminator; r_skill from q before its step (Algorithm 1)
-    def disc_loss(p):
-        log_q = jax.nn.log_softmax(nets.discriminator_logits(p, disc_input(s2), skills.active))[rows, z]
-        return -log_q.mean(), log_q
-
-    (d_loss, log_q), d_grads = jax.value_and_grad(disc_loss, has_aux=True)(agent.disc)
-    disc, disc_opt = _adam_step(opt, agent.disc, d_grads, agent.disc_opt)
-    r_skill = diayn_reward(log_q, skills.n_active)
+    # 1. the skill objective: r_skill, and one step of its own networks
+    objective_state, r_skill, objective_metrics = objective.update(agent.objective, batch, skills,
+                                                                   jax.random.fold_in(key, 1))
 
     # 2. the actor at s, kept (with its backward pass) for step 4; the guide reward
     (mu, log_std), actor_vjp = jax.vjp(lambda p: nets.actor_apply(p, s, z), agent.actor)
@@ -127,7 +112,7 @@ def update(agent: AgentState, skills: SkillSet, batch: Batch, key, cfg, action_r
         return jnp.square(q - target[:, None]).mean(0).sum(), q
 
     (c_loss, q), c_grads = jax.value_and_grad(critic_loss, has_aux=True)(agent.critic)
-    critic, critic_opt = _adam_step(opt, agent.critic, c_grads, agent.critic_opt)
+    critic, critic_opt = adam_step(opt, agent.critic, c_grads, agent.critic_opt)
 
     # 4. actor, through the distribution computed in step 2
     def actor_loss(mu, log_std):
@@ -137,17 +122,16 @@ def update(agent: AgentState, skills: SkillSet, batch: Batch, key, cfg, action_r
 
     (a_loss, log_pi), dist_grads = jax.value_and_grad(actor_loss, argnums=(0, 1), has_aux=True)(mu, log_std)
     (actor_grads,) = actor_vjp(dist_grads)
-    actor, actor_opt = _adam_step(opt, agent.actor, actor_grads, agent.actor_opt)
+    actor, actor_opt = adam_step(opt, agent.actor, actor_grads, agent.actor_opt)
 
     # 5. target critic
     target_critic = optax.incremental_update(critic, agent.target_critic, cfg.tau)
 
-    metrics = {"disc_loss": d_loss, "critic_loss": c_loss, "actor_loss": a_loss,
-               "r_skill": r_skill.mean(), "r_guide": r_guide.mean(), "kl": jnp.where(skills.has_guide, kl.mean(), 0.0),
-               "guided_share": (weight > 0).mean(), "q": q.mean(), "entropy": -log_pi.mean(),
-               "disc_accuracy": jnp.exp(log_q).mean()}
-    agent = agent._replace(actor=actor, critic=critic, target_critic=target_critic, disc=disc,
-                           actor_opt=actor_opt, critic_opt=critic_opt, disc_opt=disc_opt)
+    metrics = {"critic_loss": c_loss, "actor_loss": a_loss, "r_skill": r_skill.mean(), "r_guide": r_guide.mean(),
+               "kl": jnp.where(skills.has_guide, kl.mean(), 0.0), "guided_share": (weight > 0).mean(),
+               "q": q.mean(), "entropy": -log_pi.mean(), **objective_metrics}
+    agent = agent._replace(actor=actor, critic=critic, target_critic=target_critic, objective=objective_state,
+                           actor_opt=actor_opt, critic_opt=critic_opt)
     return agent, metrics
 
 

@@ -16,7 +16,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from discodance.agents import networks as nets
+from discodance.agents.objectives import Diayn
 from discodance.agents.sac import AgentState, act, copy_skill_rows, init_agent, update
 from discodance.skills import skillset as sk
 from discodance.skills.guide_selection import select_guide
@@ -65,6 +65,7 @@ class Engine:
         self.episodes_per_chunk = max(1, math.ceil(cfg.check_every / self.T))
         self.warmup_episodes = math.ceil(cfg.seed_steps / self.T)
         self.disc_dim = int(env.position(jnp.zeros(env.obs_dim)).shape[-1])
+        self.objective = Diayn(self.disc_dim, self.capacity, cfg.hidden_dim, cfg.lr, env.position)
 
         # Every function takes and returns pytrees with a leading seed axis.
         self.init = self._over_seeds(self._init)
@@ -91,7 +92,7 @@ class Engine:
     def _init(self, key) -> TrainState:
         cfg = self.cfg
         k_agent, key = jax.random.split(key)
-        agent = init_agent(k_agent, self.obs_dim, self.action_dim, self.disc_dim, self.capacity,
+        agent = init_agent(k_agent, self.obs_dim, self.action_dim, self.objective, self.capacity,
                            cfg.hidden_dim, cfg.lr)
         queue = WalkQueue(points=jnp.zeros((cfg.walk_queue, self.disc_dim), jnp.float32),
                           skill=jnp.zeros((cfg.walk_queue,), jnp.int32),
@@ -105,7 +106,7 @@ class Engine:
     def _update(self, agent, skills, replay, key):
         k_batch, k_update = jax.random.split(key)
         batch = rb.sample(replay, k_batch, self.cfg.batch_size, self.obs_dim, self.action_dim)
-        return update(agent, skills, batch, k_update, self.cfg, self.r, self.env.position)
+        return update(agent, skills, batch, k_update, self.cfg, self.r, self.objective)
 
     def _episode(self, state: TrainState, random_actions: bool, learn: bool):
         cfg, env = self.cfg, self.env
@@ -143,8 +144,7 @@ class Engine:
             env_state, replay = env_step(env_state, agent, replay, k)
         n_updates = n_blocks if learn else 0
 
-        q_final = jax.nn.softmax(nets.discriminator_logits(
-            agent.disc, env.position(env_state.obs), state.skills.active))[z]
+        q_final = self.objective.accuracy(agent.objective, env_state.obs, z, state.skills.active)
         skills = sk.record_episode(state.skills, z, q_final)
         steps, queue = self.T, state.queue
         if cfg.efficient_walk:

@@ -29,7 +29,6 @@ from discodance.train.engine import Engine
 from discodance.train.logger import RunLog
 
 CONFIG = "config.json"
-LOSSES = ("disc_loss", "critic_loss", "actor_loss", "q")
 # fold_in tags that separate the random streams of a seed
 _INIT, _GROW, _EVAL = 0, 1, 2
 
@@ -197,14 +196,14 @@ class Trainer:
                                 int(n_skills[i]), int(info["search_steps"][i]))
 
     def _check_finite(self, metrics: dict) -> None:
-        for name in LOSSES:
-            bad = ~np.isfinite(metrics[name])
+        for name, values in metrics.items():
+            bad = ~np.isfinite(values)
             if bad.any():
                 seed = self.run.seeds[int(np.argmax(bad))]
                 kept = (f"the last checkpoint (env step {max(self.last_checkpoint_steps)}) is kept in {self.run.dir}"
                         if self.last_checkpoint_steps else "no checkpoint was written yet")
                 raise TrainingDiverged(
-                    f"training diverged: {name} is {metrics[name][bad][0]} for seed {seed} in chunk {self.chunk}; "
+                    f"training diverged: {name} is {values[bad][0]} for seed {seed} in chunk {self.chunk}; "
                     f"{kept}. Lower the learning rate (--set lr=...) and start again, or resume to retry.")
 
     def _evaluate_and_log(self) -> dict:
