@@ -46,8 +46,10 @@ def _trunk_init(key, n_in: int, capacity: int, hidden: int) -> dict:
 
 
 def _trunk(p: dict, x, skill):
-    """tanh(LayerNorm(x W + onehot(skill) W_skill + b)), the one-hot product as a row lookup."""
-    h = x @ p["w"] + p["skill"][skill] + p["b"]
+    """tanh(LayerNorm(x W + z W_skill + b)). A discrete skill (an integer) stands for a
+    one-hot z, whose product is a row lookup; a continuous skill is a vector z."""
+    skill_term = p["skill"][skill] if jnp.issubdtype(skill.dtype, jnp.integer) else skill @ p["skill"]
+    h = x @ p["w"] + skill_term + p["b"]
     return jnp.tanh(layer_norm(p["ln"], h))
 
 
@@ -66,15 +68,20 @@ def actor_apply(p: dict, obs, skill):
     return mu, log_std
 
 
-def critic_init(key, obs_dim: int, action_dim: int, capacity: int, hidden: int) -> dict:
+def critic_init(key, obs_dim: int, action_dim: int, capacity: int, hidden: int,
+                successor_features: int = 0) -> dict:
+    """Twin critic. With ``successor_features = d`` each head outputs psi(s, a, w) in R^d and
+    Q = psi^T w (APS), for continuous skills w in R^d."""
     k1, k2, k3, k4, k5 = jax.random.split(key, 5)
-    heads = [(linear_init(ka, hidden, hidden), linear_init(kb, hidden, 1)) for ka, kb in ((k2, k3), (k4, k5))]
+    out_dim = successor_features or 1
+    heads = [(linear_init(ka, hidden, hidden), linear_init(kb, hidden, out_dim)) for ka, kb in ((k2, k3), (k4, k5))]
+    out_w = jnp.stack([h[1]["w"] for h in heads])  # (2, hidden, d)
+    out_b = jnp.stack([h[1]["b"] for h in heads])  # (2, d)
     # both heads' hidden layers side by side: one (hidden, 2 hidden) matmul instead of two
     return {"trunk": _trunk_init(k1, obs_dim + action_dim, capacity, hidden),
             "hidden": {"w": jnp.concatenate([h[0]["w"] for h in heads], 1),
                        "b": jnp.concatenate([h[0]["b"] for h in heads])},
-            "out": {"w": jnp.stack([h[1]["w"][:, 0] for h in heads]),  # (2, hidden)
-                    "b": jnp.concatenate([h[1]["b"] for h in heads])}}
+            "out": {"w": out_w if successor_features else out_w[..., 0], "b": out_b if successor_features else out_b[:, 0]}}
 
 
 def critic_apply(p: dict, obs, action, skill):
@@ -82,6 +89,9 @@ def critic_apply(p: dict, obs, action, skill):
     h = _trunk(p["trunk"], jnp.concatenate([obs, action], -1), skill)
     g = jax.nn.relu(linear(p["hidden"], h))
     g = g.reshape(g.shape[:-1] + (2, -1))
+    if p["out"]["w"].ndim == 3:  # successor features: Q = psi^T w
+        psi = jnp.einsum("...kh,khd->...kd", g, p["out"]["w"]) + p["out"]["b"]
+        return (psi * skill[..., None, :]).sum(-1)
     return (g * p["out"]["w"]).sum(-1) + p["out"]["b"]
 
 
@@ -96,3 +106,60 @@ def discriminator_logits(p: dict, x, active):
     h = jax.nn.relu(linear(p["l1"], x))
     h = jax.nn.relu(linear(p["l2"], h))
     return jnp.where(active, linear(p["out"], h), -jnp.inf)
+
+
+# --- generic MLPs for the skill objectives ------------------------------------------------
+
+def mlp_init(key, sizes: list[int]) -> list[dict]:
+    keys = jax.random.split(key, len(sizes) - 1)
+    return [linear_init(k, a, b) for k, a, b in zip(keys, sizes[:-1], sizes[1:])]
+
+
+def mlp_apply(layers: list[dict], x):
+    """ReLU between layers, none after the last."""
+    for layer in layers[:-1]:
+        x = jax.nn.relu(linear(layer, x))
+    return linear(layers[-1], x)
+
+
+def spectral_init(key, sizes: list[int]) -> dict:
+    """An MLP with spectral normalisation on every layer: weights and power-iteration vectors."""
+    layers = mlp_init(key, sizes)
+    vectors = [jnp.ones((layer["w"].shape[1],), jnp.float32) / jnp.sqrt(layer["w"].shape[1]) for layer in layers]
+    return {"layers": layers, "u": vectors}
+
+
+def spectral_apply(params: dict, x):
+    """The 1-Lipschitz MLP: each weight divided by its largest singular value, estimated by
+    one power-iteration step from the stored vector (Miyato et al., 2018). Returns the output
+    and the updated vectors. ReLU is 1-Lipschitz, so the whole map is."""
+    new_u = []
+    for i, (layer, u) in enumerate(zip(params["layers"], params["u"])):
+        w = layer["w"]
+        v = w @ u
+        v = jax.lax.stop_gradient(v / (jnp.linalg.norm(v) + 1e-12))
+        u = w.T @ v
+        u = jax.lax.stop_gradient(u / (jnp.linalg.norm(u) + 1e-12))
+        sigma = v @ w @ u
+        x = x @ (w / sigma) + layer["b"]
+        if i < len(params["layers"]) - 1:
+            x = jax.nn.relu(x)
+        new_u.append(u)
+    return x, new_u
+
+
+def vae_init(key, in_dim: int, hidden: int, code_dim: int) -> dict:
+    k1, k2, k3, k4 = jax.random.split(key, 4)
+    return {"enc": mlp_init(k1, [in_dim, hidden, hidden]), "mu": linear_init(k2, hidden, code_dim),
+            "logvar": linear_init(k3, hidden, code_dim), "dec": mlp_init(k4, [code_dim, hidden, hidden, in_dim])}
+
+
+def vae_losses(p: dict, x, key, beta: float):
+    """A Gaussian VAE on x (B, d): (training loss, per-sample summed squared reconstruction
+    error). The loss is beta * KL(q(code|x) || N(0, I)) + mean squared error, as URLB's SMM."""
+    h = jax.nn.relu(mlp_apply(p["enc"], x))
+    mu, logvar = linear(p["mu"], h), linear(p["logvar"], h)
+    code = mu + jnp.exp(0.5 * logvar) * jax.random.normal(key, mu.shape)
+    error = jnp.square(mlp_apply(p["dec"], code) - x)
+    kl = -0.5 * (1 + logvar - jnp.square(mu) - jnp.exp(logvar)).sum(-1).mean()
+    return beta * kl + error.mean(), error.sum(-1)

@@ -1,9 +1,18 @@
-"""The reward equations of the paper, each in one function.
+"""The reward equations, each in one function.
+
+DISCO-DANCE (the paper):
 
 * ``diayn_reward``   r_skill = log q(z|s') - log p(z)                    (Eq. 2, Algorithm 1)
 * ``gaussian_kl``    KL( pi(.|s, z) || pi_guide(.|s, z*) ) in closed form (Eq. 5)
 * ``guide_weight``   1(q(z) <= eps) (1 - q(z))                           (Eq. 5)
 * ``guide_reward``   r_guide = -alpha * weight * KL                      (Eq. 5, Appendix A)
+
+The baselines (paper Section 2.2 and 4.1; docs/algorithms/):
+
+* ``disagreement``        DISDAIN's ensemble information gain
+* ``smm_reward``          SMM's state-marginal-matching reward
+* ``lsd_reward``          LSD's (phi(s') - phi(s))^T z, with ``centred_one_hot`` skills
+* ``apt_entropy_reward``  APS's particle entropy; ``aps_exploit_reward``; ``least_squares_task``
 
 Why closed form for the KL: both policies are tanh-squashed diagonal Gaussians sharing the
 same bijection a = r tanh(u), and KL is invariant under a shared bijection, so the KL of
@@ -12,6 +21,7 @@ the pre-tanh Gaussians *is* the KL of the action distributions, exactly and with
 
 from __future__ import annotations
 
+import jax
 import jax.numpy as jnp
 
 
@@ -36,3 +46,83 @@ def guide_weight(accuracy, epsilon):
 def guide_reward(weight, kl, coef):
     """The guide reward, already scaled by the guide coefficient alpha: -alpha * weight * KL."""
     return -coef * weight * kl
+
+
+def disagreement(probs):
+    """DISDAIN's bonus: H(mean_i q_i(.|s)) - mean_i H(q_i(.|s)) for ensemble posteriors
+    ``probs`` (N, ..., K). The information the ensemble would gain from seeing z; >= 0."""
+    def entropy(p):
+        return -jnp.where(p > 0, p * jnp.log(jnp.where(p > 0, p, 1.0)), 0.0).sum(-1)
+
+    return entropy(probs.mean(0)) - entropy(probs).mean(0)
+
+
+def smm_reward(state_surprise, n_skills, log_q_z, state_coef, latent_coef, predictor_coef, urlb_sign=False):
+    """SMM's reward (Lee et al., 2019, Eq. 3) with the uniform target p*(s) dropped:
+
+        r = c_s (-log rho(s|z)) + c_z (-log p(z)) + c_zs log q(z|s)
+
+    ``state_surprise`` is the VAE's per-sample loss, standing in for -log rho(s|z); -log p(z)
+    = log n. URLB adds the predictor's cross-entropy instead, i.e. -log q(z|s) (URLB issue
+    #29): ``urlb_sign=True`` reproduces that.
+    """
+    predictor = -log_q_z if urlb_sign else log_q_z
+    return state_coef * state_surprise + latent_coef * jnp.log(jnp.asarray(n_skills, jnp.float32)) \
+        + predictor_coef * predictor
+
+
+def lsd_reward(phi_s, phi_next, skill_vector):
+    """LSD's reward (Park et al., 2022): (phi(s') - phi(s))^T z, with phi 1-Lipschitz."""
+    return ((phi_next - phi_s) * skill_vector).sum(-1)
+
+
+def centred_one_hot(skill, active):
+    """LSD's discrete skill vector: (e_z - mean over active slots) * n / (n - 1), 0 off the
+    active slots; unit-free: its entry at z is 1 and the others -1/(n - 1)."""
+    n = active.sum()
+    one_hot = jax.nn.one_hot(skill, active.shape[0])
+    return jnp.where(active, (one_hot - 1.0 / n) * n / (n - 1), 0.0)
+
+
+def knn_distances(features, k: int):
+    """Distances of each row of ``features`` (B, d) to its k nearest rows, itself included
+    (distance 0), as URLB's particle entropy counts them: (B, k), ascending."""
+    d = jnp.sqrt(jnp.maximum(jnp.square(features[:, None, :] - features[None, :, :]).sum(-1), 0.0))
+    return -jax.lax.top_k(-d, k)[0]
+
+
+def apt_entropy_reward(nearest, running_mean, clip: float = 1e-4):
+    """APS / APT's particle entropy reward within the batch (Liu & Abbeel, 2021; URLB's PBE):
+
+        r_i = log(1 + mean_{j in kNN(i)} max(||f_i - f_j|| / running mean - clip, 0))
+
+    ``nearest`` are the (B, k) distances of ``knn_distances``.
+    """
+    scaled = jnp.maximum(nearest / running_mean - clip, 0.0)
+    return jnp.log(1.0 + scaled.mean(-1))
+
+
+def running_moments(moments, x):
+    """Update (mean, var, count) with the samples ``x`` (Chan et al.'s parallel formula, as
+    URLB's RMS); returns the new moments."""
+    mean, var, count = moments
+    n = x.size
+    delta = x.mean() - mean
+    total = count + n
+    new_mean = mean + delta * n / total
+    new_var = (var * count + x.var() * n + jnp.square(delta) * count * n / total) / total
+    return new_mean, new_var, total
+
+
+def aps_exploit_reward(features, task):
+    """APS's successor-feature reward w^T phi(s') / ||phi(s')||."""
+    return (features / jnp.linalg.norm(features, axis=-1, keepdims=True) * task).sum(-1)
+
+
+def least_squares_task(features, rewards):
+    """APS's skill for a task: w = argmin ||features w - rewards||, normalised to unit length.
+
+    (URLB calls lstsq(rewards, features), solving the swapped problem: URLB issue #30.)
+    """
+    w = jnp.linalg.lstsq(features, rewards)[0]
+    return w / jnp.linalg.norm(w)

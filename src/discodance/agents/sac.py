@@ -44,11 +44,12 @@ def make_optimizer(lr: float) -> optax.GradientTransformation:
     return optax.adam(lr)
 
 
-def init_agent(key, obs_dim: int, action_dim: int, objective, capacity: int, hidden: int,
-               lr: float) -> AgentState:
+def init_agent(key, obs_dim: int, action_dim: int, objective, skill_rows: int, hidden: int,
+               lr: float, successor_features: int = 0) -> AgentState:
+    """``skill_rows``: the skill set's capacity (discrete skills) or the skill dimension."""
     k_actor, k_critic, k_objective = jax.random.split(key, 3)
-    actor = nets.actor_init(k_actor, obs_dim, action_dim, capacity, hidden)
-    critic = nets.critic_init(k_critic, obs_dim, action_dim, capacity, hidden)
+    actor = nets.actor_init(k_actor, obs_dim, action_dim, skill_rows, hidden)
+    critic = nets.critic_init(k_critic, obs_dim, action_dim, skill_rows, hidden, successor_features)
     opt = make_optimizer(lr)
     return AgentState(actor=actor, critic=critic, target_critic=critic, objective=objective.init(k_objective),
                       guide_actor=actor, actor_opt=opt.init(actor), critic_opt=opt.init(critic))

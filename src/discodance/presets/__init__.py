@@ -10,7 +10,8 @@ import difflib
 
 from discodance.envs import maze_level
 from discodance.errors import ConfigError
-from discodance.train.config import METHODS, Config, check_keys
+from discodance.methods import GUIDED, METHODS
+from discodance.train.config import Config, check_keys
 
 # Pretraining budget per maze level (Appendix D.3): 2M frames easy/normal, 5M hard.
 BUDGET = {"easy": 2_000_000, "hard": 5_000_000, "custom": 2_000_000}
@@ -23,11 +24,13 @@ def paper_preset(method: str, env: str) -> dict:
     level = maze_level(env)
     preset = {"env": env, "method": method, "steps": BUDGET[level],
               "hidden_dim": 128, "batch_size": 64, "entropy_coef": 0.2, "lr": 3e-4, "discount": 0.99}
-    if method == "disco-dance":
-        preset.update(skills=30, guide=True, grow=True, priority="proportional")
-    elif method == "diayn":
+    if method in GUIDED:
+        preset.update(skills=30, max_skills=100, guide=True, grow=True, priority="proportional")
+    else:  # the baselines: a fixed set of skills, sampled uniformly (APS: as many sampled w to evaluate)
         preset.update(skills=BASELINE_SKILLS[level], max_skills=BASELINE_SKILLS[level],
                       guide=False, grow=False, priority="uniform")
+    # the baselines' settings for the 2D mazes (paper Appendix D.3)
+    preset.update(disdain_members=40, disdain_coef=100.0, smm_state_coef=0.1, aps_skill_dim=5, aps_knn_k=10)
     return preset
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from discodance.errors import ConfigError
 
-METHODS = ("disco-dance", "diayn")
+from discodance.methods import CONTINUOUS, METHODS
 
 
 @dataclass
@@ -24,7 +24,7 @@ class Config:
     env: str = "maze/bottleneck"
     """Environment name, e.g. maze/bottleneck or maze/path/to/map.txt."""
     method: str = "disco-dance"
-    """Skill-discovery method: disco-dance or diayn."""
+    """Skill-discovery method: disco-dance, diayn, disdain, smm, aps, lsd or lsd-disco."""
     seeds: int = 1
     """Independent seeds, trained together as a vmap axis in one process."""
     seed: int = 0
@@ -108,6 +108,34 @@ class Config:
     """Arrival states kept for the efficient random walk."""
     kl_clamp: bool = False
     """Release quirk: clamp the KL to [1, 100] and set values below 10 to 1."""
+
+    # --- the baselines (docs/algorithms/) ----------------------------------------------------
+    disdain_members: int = 40
+    """DISDAIN: discriminators in the ensemble (paper: 40 on the 2D mazes)."""
+    disdain_coef: float = 100.0
+    """DISDAIN: lambda, the weight of the ensemble disagreement (paper: 100 on the 2D mazes)."""
+    smm_state_coef: float = 0.1
+    """SMM: c_s, the weight of the density (state entropy) term (paper: 0.1 on the 2D mazes)."""
+    smm_latent_coef: float = 1.0
+    """SMM: c_z, the weight of the latent entropy log n."""
+    smm_predictor_coef: float = 1.0
+    """SMM: c_zs, the weight of the skill predictor's term."""
+    smm_urlb_sign: bool = False
+    """SMM: add the predictor's cross-entropy as URLB does (issue #29) instead of SMM's +log q(z|s)."""
+    smm_vae_lr: float = 1e-2
+    """SMM: the VAE's learning rate (URLB)."""
+    smm_predictor_lr: float = 1e-3
+    """SMM: the skill predictor's learning rate (URLB)."""
+    smm_vae_hidden: int = 150
+    """SMM: width of the VAE's layers (URLB)."""
+    smm_vae_code: int = 128
+    """SMM: the VAE's code size (URLB)."""
+    smm_vae_beta: float = 0.5
+    """SMM: the VAE's KL weight beta (URLB)."""
+    aps_skill_dim: int = 5
+    """APS: dimension of the skills w and the features phi (paper: 5 on the 2D mazes)."""
+    aps_knn_k: int = 10
+    """APS: neighbours of the particle entropy, the point itself included (paper: 10 on the 2D mazes)."""
 
     # --- evaluation, logging, checkpoints -----------------------------------------------------
     eval_every: int = 100_000
@@ -223,3 +251,8 @@ def _validate(cfg: Config) -> None:
     need(cfg.batch_size <= cfg.replay_size, "batch_size must not exceed replay_size")
     need(not cfg.efficient_walk or cfg.walk_fraction > 0,
          "efficient_walk needs a random walk: set walk_fraction > 0")
+    need(cfg.method not in CONTINUOUS or not (cfg.guide or cfg.grow),
+         f"{cfg.method} has continuous skills: guidance and growth need discrete skills (set guide=false grow=false)")
+    for name in ("disdain_members", "aps_skill_dim", "aps_knn_k", "smm_vae_hidden", "smm_vae_code"):
+        need(getattr(cfg, name) >= 1, f"{name} must be at least 1, got {getattr(cfg, name)}")
+    need(cfg.aps_knn_k <= cfg.batch_size, f"aps_knn_k={cfg.aps_knn_k} exceeds the batch size {cfg.batch_size}")

@@ -16,12 +16,12 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from discodance.agents.objectives import Diayn
 from discodance.agents.sac import AgentState, act, copy_skill_rows, init_agent, update
 from discodance.skills import skillset as sk
 from discodance.skills.guide_selection import select_guide
 from discodance.train import replay as rb
 from discodance.errors import ConfigError
+from discodance.methods import build_objective
 from discodance.train.config import Config
 
 
@@ -65,7 +65,11 @@ class Engine:
         self.episodes_per_chunk = max(1, math.ceil(cfg.check_every / self.T))
         self.warmup_episodes = math.ceil(cfg.seed_steps / self.T)
         self.disc_dim = int(env.position(jnp.zeros(env.obs_dim)).shape[-1])
-        self.objective = Diayn(self.disc_dim, self.capacity, cfg.hidden_dim, cfg.lr, env.position)
+        self.objective = build_objective(cfg, self.disc_dim, self.capacity, env.position)
+        self.discrete = self.objective.discrete
+        # discrete skills index the skill set's slots; continuous skills are vectors in R^d
+        self.skill_dim = 1 if self.discrete else self.objective.skill_dim
+        self.skill_rows = self.capacity if self.discrete else self.skill_dim
 
         # Every function takes and returns pytrees with a leading seed axis.
         self.init = self._over_seeds(self._init)
@@ -92,27 +96,27 @@ class Engine:
     def _init(self, key) -> TrainState:
         cfg = self.cfg
         k_agent, key = jax.random.split(key)
-        agent = init_agent(k_agent, self.obs_dim, self.action_dim, self.objective, self.capacity,
-                           cfg.hidden_dim, cfg.lr)
+        agent = init_agent(k_agent, self.obs_dim, self.action_dim, self.objective, self.skill_rows,
+                           cfg.hidden_dim, cfg.lr, successor_features=0 if self.discrete else self.skill_dim)
         queue = WalkQueue(points=jnp.zeros((cfg.walk_queue, self.disc_dim), jnp.float32),
                           skill=jnp.zeros((cfg.walk_queue,), jnp.int32),
                           valid=jnp.zeros((cfg.walk_queue,), bool), next=jnp.zeros((), jnp.int32))
         zero = jnp.zeros((), jnp.int32)
         return TrainState(agent=agent, skills=sk.init_skillset(self.capacity, cfg.skills, cfg.fifo_length),
-                          replay=rb.init_replay(cfg.replay_size, self.obs_dim, self.action_dim),
+                          replay=rb.init_replay(cfg.replay_size, self.obs_dim, self.action_dim, self.skill_dim),
                           queue=queue, key=key, env_steps=zero, updates=zero, episodes=zero)
 
     # ------------------------------------------------------------------ training episodes
     def _update(self, agent, skills, replay, key):
         k_batch, k_update = jax.random.split(key)
-        batch = rb.sample(replay, k_batch, self.cfg.batch_size, self.obs_dim, self.action_dim)
+        batch = rb.sample(replay, k_batch, self.cfg.batch_size, self.obs_dim, self.action_dim, self.discrete)
         return update(agent, skills, batch, k_update, self.cfg, self.r, self.objective)
 
     def _episode(self, state: TrainState, random_actions: bool, learn: bool):
         cfg, env = self.cfg, self.env
         live = state.env_steps < cfg.steps
         key, k_reset, k_skill, k_steps, k_rest, k_walk = jax.random.split(state.key, 6)
-        z = sk.sample_skill(k_skill, state.skills, cfg.priority, cfg.priority_floor)
+        z = self._sample_skill(k_skill, state.skills)
         metric_zeros = jax.tree.map(lambda x: jnp.zeros(x.shape, x.dtype), jax.eval_shape(
             self._update, state.agent, state.skills, state.replay, key)[1])
 
@@ -144,9 +148,10 @@ class Engine:
             env_state, replay = env_step(env_state, agent, replay, k)
         n_updates = n_blocks if learn else 0
 
-        q_final = self.objective.accuracy(agent.objective, env_state.obs, z, state.skills.active)
-        skills = sk.record_episode(state.skills, z, q_final)
-        steps, queue = self.T, state.queue
+        skills, steps, queue = state.skills, self.T, state.queue
+        if hasattr(self.objective, "accuracy"):  # the skill set tracks each skill's q(z|s_T)
+            q_final = self.objective.accuracy(agent.objective, env_state.obs, z, state.skills.active)
+            skills = sk.record_episode(state.skills, z, q_final)
         if cfg.efficient_walk:
             qualifies = q_final >= cfg.epsilon
             points = self._random_walk(env_state, k_walk)
@@ -160,6 +165,12 @@ class Engine:
         sums = jax.tree.map(lambda v: v * live, sums)
         return (TrainState(agent=agent, skills=skills, replay=replay, queue=queue, key=key, env_steps=env_steps,
                            updates=updates, episodes=episodes), (sums, n_updates * live))
+
+    def _sample_skill(self, key, skills):
+        """The episode's skill: a slot of the skill set, or a continuous skill vector."""
+        if self.discrete:
+            return sk.sample_skill(key, skills, self.cfg.priority, self.cfg.priority_floor)
+        return self.objective.sample_skill(key)
 
     def _episodes(self, state: TrainState, n: int, random_actions: bool, learn: bool):
         def body(carry, _):
@@ -273,8 +284,13 @@ class Engine:
         return jnp.swapaxes(positions, 0, 1), final
 
     def _evaluate(self, state: TrainState, key):
-        """``eval_episodes`` rollouts of every skill slot: positions (K, E, T+1, d)."""
-        skill_of = jnp.repeat(jnp.arange(self.capacity), self.cfg.eval_episodes)
+        """``eval_episodes`` rollouts of every skill slot: positions (K, E, T+1, d). With
+        continuous skills, K skills sampled afresh (the same K for every evaluation)."""
+        if self.discrete:
+            skill_of = jnp.repeat(jnp.arange(self.capacity), self.cfg.eval_episodes)
+        else:
+            skills = jax.vmap(self.objective.sample_skill)(jax.random.split(jax.random.PRNGKey(0), self.capacity))
+            skill_of = jnp.repeat(skills, self.cfg.eval_episodes, axis=0)
         positions, _ = self._rollouts(state.agent.actor, skill_of, key, self.cfg.eval_deterministic)
         return positions.reshape(self.capacity, self.cfg.eval_episodes, self.T + 1, -1)
 

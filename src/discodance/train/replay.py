@@ -1,4 +1,5 @@
-"""A replay buffer as one packed array: a ring of rows [s, a, s', z].
+"""A replay buffer as one packed array: a ring of rows [s, a, s', z] (z: a discrete
+skill's index, or a continuous skill's vector).
 
 One array means one in-place write per step and one gather per batch inside the compiled
 loop. A transition that must not be kept is written to one spare row past the end, which
@@ -28,14 +29,14 @@ class Batch(NamedTuple):
     skill: jax.Array
 
 
-def init_replay(capacity: int, obs_dim: int, action_dim: int) -> Replay:
-    return Replay(data=jnp.zeros((capacity + 1, 2 * obs_dim + action_dim + 1), jnp.float32),
+def init_replay(capacity: int, obs_dim: int, action_dim: int, skill_dim: int = 1) -> Replay:
+    return Replay(data=jnp.zeros((capacity + 1, 2 * obs_dim + action_dim + skill_dim), jnp.float32),
                   next=jnp.zeros((), jnp.int32), size=jnp.zeros((), jnp.int32))
 
 
 def insert(replay: Replay, obs, action, next_obs, skill, keep=True) -> Replay:
     """Write one transition; with ``keep`` false the buffer is left as it was."""
-    row = jnp.concatenate([obs, action, next_obs, jnp.asarray(skill, jnp.float32)[None]])
+    row = jnp.concatenate([obs, action, next_obs, jnp.atleast_1d(jnp.asarray(skill, jnp.float32))])
     capacity = replay.data.shape[0] - 1
     step = jnp.asarray(keep, jnp.int32)
     return Replay(data=replay.data.at[jnp.where(keep, replay.next, capacity)].set(row),
@@ -43,9 +44,9 @@ def insert(replay: Replay, obs, action, next_obs, skill, keep=True) -> Replay:
                   size=jnp.minimum(replay.size + step, capacity))
 
 
-def sample(replay: Replay, key, batch_size: int, obs_dim: int, action_dim: int) -> Batch:
+def sample(replay: Replay, key, batch_size: int, obs_dim: int, action_dim: int, discrete: bool = True) -> Batch:
     idx = jax.random.randint(key, (batch_size,), 0, jnp.maximum(replay.size, 1))
     rows = replay.data[idx]
-    a, b = obs_dim, obs_dim + action_dim
-    return Batch(obs=rows[:, :a], action=rows[:, a:b], next_obs=rows[:, b:b + obs_dim],
-                 skill=rows[:, -1].astype(jnp.int32))
+    a, b, c = obs_dim, obs_dim + action_dim, 2 * obs_dim + action_dim
+    skill = rows[:, c].astype(jnp.int32) if discrete else rows[:, c:]
+    return Batch(obs=rows[:, :a], action=rows[:, a:b], next_obs=rows[:, b:c], skill=skill)
