@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from discodance.presets import resolve
-from discodance.train.engine import Engine
+from discodance.train.engine import make_engine
 from discodance.train.trainer import make_env
 
 
 def engine_for(method="disco-dance", env="maze/bottleneck", **overrides):
     from conftest import TINY
     cfg = resolve(env, method, {**TINY, **overrides})
-    return Engine(cfg, make_env(cfg)), cfg
+    return make_engine(cfg, make_env(cfg)), cfg
 
 
 def started(engine, seeds=1):

@@ -16,7 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from discodance.presets import resolve
-from discodance.train.engine import Engine
+from discodance.train.engine import Engine, make_engine
 from discodance.train.trainer import make_env
 
 
@@ -53,7 +53,7 @@ def measure(env_name: str, method: str, seeds: int, chunks: int, overrides: dict
     """Env steps per second of training with ``seeds`` vmapped seeds, after compilation."""
     cfg = resolve(env_name, method, {**(overrides or {}), "seeds": seeds})
     env = make_env(cfg)
-    engine = Engine(cfg, env)
+    engine = make_engine(cfg, env)
     keys = jnp.stack([jax.random.PRNGKey(i) for i in range(seeds)])
     state = engine.warmup(engine.init(keys))
     if cfg.grow:  # put a guide in place so that the guide reward is part of the timed work

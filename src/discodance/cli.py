@@ -85,11 +85,11 @@ def cmd_eval(args) -> int:
 
     run = open_run(args.run_dir)
     if args.episodes or args.deterministic:
-        from discodance.train.engine import Engine
+        from discodance.train.engine import make_engine
         changes = {"eval_episodes": args.episodes or run.cfg.eval_episodes,
                    "eval_deterministic": args.deterministic or run.cfg.eval_deterministic}
         run.cfg = run.cfg.replace(**changes)
-        run.engine = Engine(run.cfg, run.env)
+        run.engine = make_engine(run.cfg, run.env)
     state, meta = load_state(run)
     summary = write_eval(run, evaluate(run, state, meta["chunk"]), state.env_steps)
     _print_summary(summary)

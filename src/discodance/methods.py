@@ -11,13 +11,14 @@
 | aps         | continuous, sphere    | particle entropy + successor features       | -                           |
 | lsd         | discrete, fixed       | (phi(s') - phi(s))^T z, phi 1-Lipschitz     | uniform                     |
 | lsd-disco   | discrete, growing     | LSD (+ a discriminator for the apprentices) | growth, guide, prioritised  |
+| upside      | discrete, a tree      | discriminator among siblings, diffusing part| tree growth (train/upside)  |
 """
 
 from __future__ import annotations
 
 from discodance.agents import objectives as obj
 
-METHODS = ("disco-dance", "diayn", "disdain", "smm", "aps", "lsd", "lsd-disco")
+METHODS = ("disco-dance", "diayn", "disdain", "smm", "aps", "lsd", "lsd-disco", "upside")
 GUIDED = ("disco-dance", "lsd-disco")
 CONTINUOUS = ("aps",)
 
@@ -43,4 +44,6 @@ def build_objective(cfg, feature_dim: int, capacity: int, features):
         return lsd
     if method == "lsd-disco":
         return obj.WithDiscriminator(lsd, diayn)
+    if method == "upside":
+        return obj.Upside(feature_dim, capacity, cfg.hidden_dim, cfg.lr, features)
     raise ValueError(f"unknown method {method!r}")

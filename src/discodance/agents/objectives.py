@@ -6,7 +6,7 @@ the batch, and returns the per-sample skill reward:
 
     state, reward, metrics = objective.update(state, batch, skills, key)
 
-Discrete-skill objectives also answer ``accuracy(state, obs, skill, active)``, the q(z|s)
+Discrete-skill objectives also answer ``accuracy(state, obs, skill, skills)``, the q(z|s)
 that the skill set uses for apprentices, growth and prioritised sampling.
 """
 
@@ -19,7 +19,7 @@ import optax
 from discodance.agents import networks as nets
 from discodance.agents.rewards import (apt_entropy_reward, aps_exploit_reward, centred_one_hot, diayn_reward,
                                        disagreement, knn_distances, lsd_reward, running_moments, smm_reward)
-from discodance.skills.skillset import SkillSet
+from discodance.skills.skillset import SkillSet, siblings
 from discodance.train.replay import Batch
 
 
@@ -64,8 +64,8 @@ class Diayn:
         return {"params": params, "opt": opt_state}, reward, {"disc_loss": d_loss,
                                                               "disc_accuracy": jnp.exp(log_q).mean()}
 
-    def accuracy(self, state: dict, obs, skill, active):
-        return jnp.exp(self.log_posterior(state["params"], obs, active)[..., skill])
+    def accuracy(self, state: dict, obs, skill, skills: SkillSet):
+        return jnp.exp(self.log_posterior(state["params"], obs, skills.active)[..., skill])
 
 
 class Disdain:
@@ -104,8 +104,8 @@ class Disdain:
         return {"params": params, "opt": opt_state}, reward, {
             "disc_loss": d_loss / self.members, "disc_accuracy": q_mean.mean(), "disagreement": bonus.mean()}
 
-    def accuracy(self, state, obs, skill, active):
-        return self.posteriors(state["params"], obs, active).mean(0)[..., skill]
+    def accuracy(self, state, obs, skill, skills: SkillSet):
+        return self.posteriors(state["params"], obs, skills.active).mean(0)[..., skill]
 
 
 class Smm:
@@ -151,8 +151,8 @@ class Smm:
         return new, reward, {"vae_loss": vae_loss, "disc_loss": p_loss, "disc_accuracy": jnp.exp(log_q).mean(),
                              "state_surprise": surprise.mean()}
 
-    def accuracy(self, state, obs, skill, active):
-        return jnp.exp(self.log_posterior(state["pred"], obs, active)[..., skill])
+    def accuracy(self, state, obs, skill, skills: SkillSet):
+        return jnp.exp(self.log_posterior(state["pred"], obs, skills.active)[..., skill])
 
 
 class Lsd:
@@ -204,8 +204,8 @@ class WithDiscriminator:
         disc, _, disc_metrics = self.discriminator.update(state["disc"], batch, skills, key)
         return {"inner": inner, "disc": disc}, reward, {**metrics, **disc_metrics}
 
-    def accuracy(self, state, obs, skill, active):
-        return self.discriminator.accuracy(state["disc"], obs, skill, active)
+    def accuracy(self, state, obs, skill, skills: SkillSet):
+        return self.discriminator.accuracy(state["disc"], obs, skill, skills)
 
 
 class Aps:
@@ -251,3 +251,31 @@ class Aps:
     def features_of(self, state, obs):
         """phi(s), for inferring a task's skill by least squares downstream."""
         return nets.mlp_apply(state["params"], self.features(obs))
+
+
+class Upside(Diayn):
+    """UPSIDE's discriminator (Kamienny et al., 2022): q(z|s) among a node's siblings in the
+    skill tree, trained on the states of the diffusing part only (tag 1 in the replay). The
+    policy is rewarded there: r = tag (log q(z|s') - log(1 / n_siblings)); the directed part
+    earns its return through the critic."""
+
+    def update(self, state: dict, batch: Batch, skills: SkillSet, key):
+        rows = jnp.arange(batch.skill.shape[0])
+        group = siblings(skills, batch.skill)  # (B, K)
+        # transitions of the diffusing part, of nodes still in the tree (not removed ones)
+        diffusing = jnp.asarray(batch.tag, jnp.float32) * skills.active[batch.skill]
+
+        def loss(params):
+            logits = nets.discriminator_logits(params, self.features(batch.next_obs), group)
+            log_q = jax.nn.log_softmax(logits)[rows, batch.skill]
+            return -jnp.where(diffusing > 0, log_q, 0.0).sum() / jnp.maximum(diffusing.sum(), 1.0), log_q
+
+        (d_loss, log_q), grads = jax.value_and_grad(loss, has_aux=True)(state["params"])
+        params, opt_state = adam_step(self.opt, state["params"], grads, state["opt"])
+        reward = jnp.where(diffusing > 0, diayn_reward(log_q, group.sum(-1)), 0.0)
+        accuracy = jnp.where(diffusing > 0, jnp.exp(log_q), 0.0).sum() / jnp.maximum(diffusing.sum(), 1.0)
+        return {"params": params, "opt": opt_state}, reward, {"disc_loss": d_loss, "disc_accuracy": accuracy}
+
+    def accuracy(self, state: dict, obs, skill, skills: SkillSet):
+        logits = nets.discriminator_logits(state["params"], self.features(obs), siblings(skills, skill))
+        return jax.nn.softmax(logits)[..., skill]

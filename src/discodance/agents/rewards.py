@@ -98,7 +98,7 @@ def apt_entropy_reward(nearest, running_mean, clip: float = 1e-4):
 
     ``nearest`` are the (B, k) distances of ``knn_distances``.
     """
-    scaled = jnp.maximum(nearest / running_mean - clip, 0.0)
+    scaled = jnp.maximum(nearest / jnp.maximum(running_mean, 1e-8) - clip, 0.0)
     return jnp.log(1.0 + scaled.mean(-1))
 
 

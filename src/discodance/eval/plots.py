@@ -30,8 +30,13 @@ def skill_colors(n: int):
     return [cmap(i / max(n, 1)) for i in range(n)]
 
 
-def draw_skills(ax, env, positions, active, guide: int | None, title: str = "") -> None:
-    """Every active skill's rollouts (K, E, T+1, 2) in its own colour, the guide bold red."""
+def draw_skills(ax, env, positions, active, guide: int | None, title: str = "", start: int = 0,
+                node_ends: int | None = None) -> None:
+    """Every active skill's rollouts (K, E, T+1, 2) in its own colour, the guide bold red.
+
+    For a skill tree (UPSIDE) each node's own part starts at index ``start`` (after its
+    ancestors') and its directed part ends ``node_ends`` steps later, marked by a dot.
+    """
     draw_walls(ax, env)
     skills = np.nonzero(active)[0]
     colors = skill_colors(len(skills))
@@ -39,7 +44,9 @@ def draw_skills(ax, env, positions, active, guide: int | None, title: str = "") 
         if guide is not None and k == guide:
             continue
         for path in positions[k]:
-            ax.plot(path[:, 0], path[:, 1], color=color, lw=0.8, alpha=0.8, zorder=1)
+            ax.plot(path[start:, 0], path[start:, 1], color=color, lw=0.8, alpha=0.8, zorder=1)
+            if node_ends is not None:
+                ax.plot(*path[start + node_ends], marker="o", color=color, ms=3, zorder=2)
     if guide is not None and guide >= 0 and active[guide]:
         for path in positions[guide]:
             ax.plot(path[:, 0], path[:, 1], color=GUIDE_COLOR, lw=2.6, zorder=2)
@@ -49,15 +56,16 @@ def draw_skills(ax, env, positions, active, guide: int | None, title: str = "") 
     ax.set_title(title, fontsize=9)
 
 
-def skills_figure(env, positions, active, guides, titles, path: Path, suptitle: str = "") -> Path:
-    """One panel per seed: positions (S, K, E, T+1, 2), active (S, K), guides (S,)."""
+def skills_figure(env, positions, active, guides, titles, path: Path, suptitle: str = "", **tree) -> Path:
+    """One panel per seed: positions (S, K, E, T+1, 2), active (S, K), guides (S,);
+    ``tree`` passes ``start`` and ``node_ends`` for a skill tree (see ``draw_skills``)."""
     n = len(positions)
     cols = min(n, 5)
     rows = int(np.ceil(n / cols))
     fig, axes = plt.subplots(rows, cols, figsize=(max(3.2 * cols, 4.5), 3.3 * rows + 0.6), squeeze=False)
     for i, ax in enumerate(axes.flat):
         if i < n:
-            draw_skills(ax, env, positions[i], active[i], guides[i], titles[i])
+            draw_skills(ax, env, positions[i], active[i], guides[i], titles[i], **tree)
         else:
             ax.axis("off")
     if suptitle:

@@ -26,6 +26,9 @@ def paper_preset(method: str, env: str) -> dict:
               "hidden_dim": 128, "batch_size": 64, "entropy_coef": 0.2, "lr": 3e-4, "discount": 0.99}
     if method in GUIDED:
         preset.update(skills=30, max_skills=100, guide=True, grow=True, priority="proportional")
+    elif method == "upside":  # a tree of up to 100 nodes (the skills setting is unused)
+        preset.update(skills=2, max_skills=100, guide=False, grow=False, priority="uniform",
+                      upside_T=5, upside_H=5, upside_eta=0.5, upside_n_start=2, upside_n_max=8)
     else:  # the baselines: a fixed set of skills, sampled uniformly (APS: as many sampled w to evaluate)
         preset.update(skills=BASELINE_SKILLS[level], max_skills=BASELINE_SKILLS[level],
                       guide=False, grow=False, priority="uniform")

@@ -34,6 +34,7 @@ class SkillSet(NamedTuple):
     guide: jax.Array           # () int32: the guide skill z*
     has_guide: jax.Array       # () bool: False until the first guide is chosen
     growths: jax.Array         # () int32: how many times skills were added
+    parent: jax.Array          # (K,) int32: a skill's parent in a skill tree (UPSIDE); -1: the start
 
 
 def init_skillset(capacity: int, n_initial: int, fifo_length: int) -> SkillSet:
@@ -44,7 +45,7 @@ def init_skillset(capacity: int, n_initial: int, fifo_length: int) -> SkillSet:
                     fifo_next=jnp.zeros((capacity,), jnp.int32),
                     episodes=jnp.zeros((capacity,), jnp.int32),
                     guide=jnp.asarray(0, jnp.int32), has_guide=jnp.asarray(False),
-                    growths=jnp.asarray(0, jnp.int32))
+                    growths=jnp.asarray(0, jnp.int32), parent=jnp.full((capacity,), -1, jnp.int32))
 
 
 def skill_accuracy(skills: SkillSet):
@@ -83,6 +84,11 @@ def sampling_logits(skills: SkillSet, priority: str, floor: float):
 
 def sample_skill(key, skills: SkillSet, priority: str, floor: float):
     return jax.random.categorical(key, sampling_logits(skills, priority, floor)).astype(jnp.int32)
+
+
+def siblings(skills: SkillSet, skill):
+    """(..., K) the active skills that share ``skill``'s parent (all active skills outside a tree)."""
+    return skills.active & (skills.parent == skills.parent[skill][..., None])
 
 
 def unconverged(skills: SkillSet, epsilon: float):

@@ -136,6 +136,20 @@ class Config:
     """APS: dimension of the skills w and the features phi (paper: 5 on the 2D mazes)."""
     aps_knn_k: int = 10
     """APS: neighbours of the particle entropy, the point itself included (paper: 10 on the 2D mazes)."""
+    upside_T: int = 5
+    """UPSIDE: steps of a node's directed part (paper: 5 on the 2D mazes)."""
+    upside_H: int = 5
+    """UPSIDE: uniform random steps of a node's diffusing part (paper: 5 on the 2D mazes)."""
+    upside_eta: float = 0.5
+    """UPSIDE: the discriminability every child must reach, eta."""
+    upside_n_start: int = 2
+    """UPSIDE: children a parent starts with, N_start."""
+    upside_n_max: int = 8
+    """UPSIDE: children a parent can have, N_max."""
+    upside_phase: int = 50_000
+    """UPSIDE: env steps of training between two decisions on the children (not in the papers)."""
+    upside_max_depth: int = 20
+    """UPSIDE: the deepest a node may lie (bounds the length of an evaluation trajectory)."""
 
     # --- evaluation, logging, checkpoints -----------------------------------------------------
     eval_every: int = 100_000
@@ -253,6 +267,12 @@ def _validate(cfg: Config) -> None:
          "efficient_walk needs a random walk: set walk_fraction > 0")
     need(cfg.method not in CONTINUOUS or not (cfg.guide or cfg.grow),
          f"{cfg.method} has continuous skills: guidance and growth need discrete skills (set guide=false grow=false)")
-    for name in ("disdain_members", "aps_skill_dim", "aps_knn_k", "smm_vae_hidden", "smm_vae_code"):
+    need(cfg.method != "upside" or not (cfg.guide or cfg.grow),
+         "upside grows its own tree: guidance and skill-set growth do not apply (set guide=false grow=false)")
+    need(0 < cfg.upside_eta < 1, f"upside_eta must lie in (0, 1), got {cfg.upside_eta}")
+    need(cfg.method != "upside" or 1 <= cfg.upside_n_start <= cfg.upside_n_max <= cfg.max_skills,
+         "upside needs 1 <= upside_n_start <= upside_n_max <= max_skills")
+    for name in ("disdain_members", "aps_skill_dim", "aps_knn_k", "smm_vae_hidden", "smm_vae_code", "upside_T",
+                 "upside_H", "upside_phase", "upside_max_depth"):
         need(getattr(cfg, name) >= 1, f"{name} must be at least 1, got {getattr(cfg, name)}")
     need(cfg.aps_knn_k <= cfg.batch_size, f"aps_knn_k={cfg.aps_knn_k} exceeds the batch size {cfg.batch_size}")

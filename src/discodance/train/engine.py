@@ -43,6 +43,7 @@ class TrainState(NamedTuple):
     env_steps: jax.Array   # () int32, all steps spent: training, guide search, random walks
     updates: jax.Array     # () int32
     episodes: jax.Array    # () int32 training episodes
+    tree: object = None    # UPSIDE's skill tree (train/upside.py); None otherwise
 
 
 def _select(flag, new, old):
@@ -51,6 +52,8 @@ def _select(flag, new, old):
 
 class Engine:
     """Builds the jitted, seed-vmapped functions of one run from its config and environment."""
+
+    tagged = False  # whether replay rows carry a per-transition flag (UPSIDE)
 
     def __init__(self, cfg: Config, env):
         self.cfg, self.env = cfg, env
@@ -103,54 +106,76 @@ class Engine:
                           valid=jnp.zeros((cfg.walk_queue,), bool), next=jnp.zeros((), jnp.int32))
         zero = jnp.zeros((), jnp.int32)
         return TrainState(agent=agent, skills=sk.init_skillset(self.capacity, cfg.skills, cfg.fifo_length),
-                          replay=rb.init_replay(cfg.replay_size, self.obs_dim, self.action_dim, self.skill_dim),
+                          replay=rb.init_replay(cfg.replay_size, self.obs_dim, self.action_dim, self.skill_dim,
+                                                self.tagged),
                           queue=queue, key=key, env_steps=zero, updates=zero, episodes=zero)
 
     # ------------------------------------------------------------------ training episodes
     def _update(self, agent, skills, replay, key):
         k_batch, k_update = jax.random.split(key)
-        batch = rb.sample(replay, k_batch, self.cfg.batch_size, self.obs_dim, self.action_dim, self.discrete)
+        batch = rb.sample(replay, k_batch, self.cfg.batch_size, self.obs_dim, self.action_dim, self.discrete,
+                          self.tagged)
         return update(agent, skills, batch, k_update, self.cfg, self.r, self.objective)
 
-    def _episode(self, state: TrainState, random_actions: bool, learn: bool):
+    def _segment(self, env_state, agent, replay, skills, z, n_steps, keys, live, random_actions: bool, learn: bool,
+                 directed: int | None = None):
+        """``n_steps`` environment steps with skill z, writing the replay, one update every
+        ``update_every`` steps. With ``directed`` set, steps from there on take uniform random
+        actions and are tagged 1 in the replay (UPSIDE's diffusing part).
+
+        Returns the environment state, agent, replay, summed update metrics and update count.
+        """
         cfg, env = self.cfg, self.env
-        live = state.env_steps < cfg.steps
-        key, k_reset, k_skill, k_steps, k_rest, k_walk = jax.random.split(state.key, 6)
-        z = self._sample_skill(k_skill, state.skills)
+        k_steps, k_rest = keys
         metric_zeros = jax.tree.map(lambda x: jnp.zeros(x.shape, x.dtype), jax.eval_shape(
-            self._update, state.agent, state.skills, state.replay, key)[1])
+            self._update, agent, skills, replay, k_rest)[1])
 
-        def env_step(env_state, agent, replay, k):
+        def env_step(env_state, agent, replay, t, k):
             obs = env_state.obs
+            k_act, k_random = jax.random.split(k) if directed is not None else (k, k)
+            random = jax.random.uniform(k_random, (self.action_dim,), minval=-self.r, maxval=self.r)
             if random_actions:
-                a = jax.random.uniform(k, (self.action_dim,), minval=-self.r, maxval=self.r)
+                a = random
             else:
-                a = act(agent.actor, obs, z, k, self.r)
+                a = act(agent.actor, obs, z, k_act, self.r)
+                if directed is not None:
+                    a = jnp.where(t >= directed, random, a)
             env_state = env.step(env_state, a)
-            return env_state, rb.insert(replay, obs, a, env_state.obs, z, keep=live)
+            tag = None if directed is None else (t >= directed)
+            return env_state, rb.insert(replay, obs, a, env_state.obs, z, keep=live, tag=tag)
 
-        def block(carry, k):
+        def block(carry, xs):
             """``update_every`` environment steps, then one update."""
             env_state, agent, replay, sums = carry
+            b, k = xs
             keys = jax.random.split(k, cfg.update_every + 1)
             for i in range(cfg.update_every):
-                env_state, replay = env_step(env_state, agent, replay, keys[i])
+                env_state, replay = env_step(env_state, agent, replay, b * cfg.update_every + i, keys[i])
             if learn:
-                agent, m = self._update(agent, state.skills, replay, keys[-1])
+                agent, m = self._update(agent, skills, replay, keys[-1])
                 sums = jax.tree.map(jnp.add, sums, m)
             return (env_state, agent, replay, sums), None
 
-        n_blocks, n_rest = divmod(self.T, cfg.update_every)
-        carry = (env.reset(k_reset), state.agent, state.replay, metric_zeros)
-        carry, _ = jax.lax.scan(block, carry, jax.random.split(k_steps, n_blocks))
+        n_blocks, n_rest = divmod(n_steps, cfg.update_every)
+        carry = (env_state, agent, replay, metric_zeros)
+        carry, _ = jax.lax.scan(block, carry, (jnp.arange(n_blocks), jax.random.split(k_steps, n_blocks)))
         env_state, agent, replay, sums = carry
-        for k in jax.random.split(k_rest, n_rest):  # when update_every does not divide T
-            env_state, replay = env_step(env_state, agent, replay, k)
-        n_updates = n_blocks if learn else 0
+        for i, k in enumerate(jax.random.split(k_rest, n_rest)):  # when update_every does not divide n_steps
+            env_state, replay = env_step(env_state, agent, replay, n_blocks * cfg.update_every + i, k)
+        return env_state, agent, replay, sums, (n_blocks if learn else 0)
+
+    def _episode(self, state: TrainState, random_actions: bool, learn: bool):
+        cfg = self.cfg
+        live = state.env_steps < cfg.steps
+        key, k_reset, k_skill, k_steps, k_rest, k_walk = jax.random.split(state.key, 6)
+        z = self._sample_skill(k_skill, state.skills)
+        env_state, agent, replay, sums, n_updates = self._segment(
+            self.env.reset(k_reset), state.agent, state.replay, state.skills, z, self.T, (k_steps, k_rest), live,
+            random_actions, learn)
 
         skills, steps, queue = state.skills, self.T, state.queue
         if hasattr(self.objective, "accuracy"):  # the skill set tracks each skill's q(z|s_T)
-            q_final = self.objective.accuracy(agent.objective, env_state.obs, z, state.skills.active)
+            q_final = self.objective.accuracy(agent.objective, env_state.obs, z, state.skills)
             skills = sk.record_episode(state.skills, z, q_final)
         if cfg.efficient_walk:
             qualifies = q_final >= cfg.epsilon
@@ -163,8 +188,8 @@ class Engine:
         before = (state.agent, state.skills, state.queue, state.env_steps, state.updates, state.episodes)
         agent, skills, queue, env_steps, updates, episodes = _select(live, learned, before)
         sums = jax.tree.map(lambda v: v * live, sums)
-        return (TrainState(agent=agent, skills=skills, replay=replay, queue=queue, key=key, env_steps=env_steps,
-                           updates=updates, episodes=episodes), (sums, n_updates * live))
+        return (state._replace(agent=agent, skills=skills, replay=replay, queue=queue, key=key, env_steps=env_steps,
+                               updates=updates, episodes=episodes), (sums, n_updates * live))
 
     def _sample_skill(self, key, skills):
         """The episode's skill: a slot of the skill set, or a continuous skill vector."""
@@ -303,3 +328,11 @@ def _push(queue: WalkQueue, points, skill, keep) -> WalkQueue:
                      skill=queue.skill.at[idx].set(jnp.where(keep, skill, queue.skill[idx])),
                      valid=queue.valid.at[idx].set(queue.valid[idx] | keep),
                      next=jnp.where(keep, (queue.next + n) % cap, queue.next))
+
+
+def make_engine(cfg: Config, env) -> Engine:
+    """The engine for ``cfg.method``: UPSIDE grows a tree, every other method a skill set."""
+    if cfg.method == "upside":
+        from discodance.train.upside import UpsideEngine
+        return UpsideEngine(cfg, env)
+    return Engine(cfg, env)

@@ -27,16 +27,21 @@ class Batch(NamedTuple):
     action: jax.Array
     next_obs: jax.Array
     skill: jax.Array
+    tag: jax.Array | float = 0.0  # a per-transition flag (UPSIDE: 1 in the diffusing part)
 
 
-def init_replay(capacity: int, obs_dim: int, action_dim: int, skill_dim: int = 1) -> Replay:
-    return Replay(data=jnp.zeros((capacity + 1, 2 * obs_dim + action_dim + skill_dim), jnp.float32),
+def init_replay(capacity: int, obs_dim: int, action_dim: int, skill_dim: int = 1, tagged: bool = False) -> Replay:
+    """``tagged`` adds one column for a per-transition flag (``Batch.tag``)."""
+    return Replay(data=jnp.zeros((capacity + 1, 2 * obs_dim + action_dim + skill_dim + int(tagged)), jnp.float32),
                   next=jnp.zeros((), jnp.int32), size=jnp.zeros((), jnp.int32))
 
 
-def insert(replay: Replay, obs, action, next_obs, skill, keep=True) -> Replay:
+def insert(replay: Replay, obs, action, next_obs, skill, keep=True, tag=None) -> Replay:
     """Write one transition; with ``keep`` false the buffer is left as it was."""
-    row = jnp.concatenate([obs, action, next_obs, jnp.atleast_1d(jnp.asarray(skill, jnp.float32))])
+    parts = [obs, action, next_obs, jnp.atleast_1d(jnp.asarray(skill, jnp.float32))]
+    if tag is not None:
+        parts.append(jnp.atleast_1d(jnp.asarray(tag, jnp.float32)))
+    row = jnp.concatenate(parts)
     capacity = replay.data.shape[0] - 1
     step = jnp.asarray(keep, jnp.int32)
     return Replay(data=replay.data.at[jnp.where(keep, replay.next, capacity)].set(row),
@@ -44,9 +49,12 @@ def insert(replay: Replay, obs, action, next_obs, skill, keep=True) -> Replay:
                   size=jnp.minimum(replay.size + step, capacity))
 
 
-def sample(replay: Replay, key, batch_size: int, obs_dim: int, action_dim: int, discrete: bool = True) -> Batch:
+def sample(replay: Replay, key, batch_size: int, obs_dim: int, action_dim: int, discrete: bool = True,
+           tagged: bool = False) -> Batch:
     idx = jax.random.randint(key, (batch_size,), 0, jnp.maximum(replay.size, 1))
     rows = replay.data[idx]
     a, b, c = obs_dim, obs_dim + action_dim, 2 * obs_dim + action_dim
-    skill = rows[:, c].astype(jnp.int32) if discrete else rows[:, c:]
-    return Batch(obs=rows[:, :a], action=rows[:, a:b], next_obs=rows[:, b:c], skill=skill)
+    end = rows.shape[1] - int(tagged)
+    skill = rows[:, c].astype(jnp.int32) if discrete else rows[:, c:end]
+    return Batch(obs=rows[:, :a], action=rows[:, a:b], next_obs=rows[:, b:c], skill=skill,
+                 tag=rows[:, -1] if tagged else 0.0)

@@ -25,7 +25,7 @@ from discodance.errors import CheckpointError, ConfigError, TrainingDiverged
 from discodance.eval.coverage import coverage_counts
 from discodance.train import checkpoint as ckpt
 from discodance.train.config import Config
-from discodance.train.engine import Engine
+from discodance.train.engine import Engine, make_engine
 from discodance.train.logger import RunLog
 
 CONFIG = "config.json"
@@ -68,7 +68,7 @@ def open_run(run_dir: str | Path) -> Run:
         raise CheckpointError(f"{path} is not valid JSON ({err}); restore it or start a new run") from None
     cfg = Config.from_dict(values)
     env = make_env(cfg)
-    return Run(dir=run_dir, cfg=cfg, env=env, engine=Engine(cfg, env))
+    return Run(dir=run_dir, cfg=cfg, env=env, engine=make_engine(cfg, env))
 
 
 def new_run(cfg: Config, run_dir: str | Path) -> Run:
@@ -78,7 +78,7 @@ def new_run(cfg: Config, run_dir: str | Path) -> Run:
         raise ConfigError(f"{run_dir} already holds a run; continue it with `discodance train --resume {run_dir}` "
                           f"or choose another --out")
     env = make_env(cfg)  # fail on a bad env or setting before creating anything
-    engine = Engine(cfg, env)
+    engine = make_engine(cfg, env)
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / CONFIG).write_text(cfg.to_json() + "\n")
     return Run(dir=run_dir, cfg=cfg, env=env, engine=engine)
@@ -134,7 +134,7 @@ class Trainer:
                 raise ConfigError(f"--steps {steps:,} is below the run's budget of {run.cfg.steps:,}; a budget can "
                                   f"only grow on resume")
             run.cfg = run.cfg.replace(steps=steps)
-            run.engine = Engine(run.cfg, run.env)
+            run.engine = make_engine(run.cfg, run.env)
             (run.dir / CONFIG).write_text(run.cfg.to_json() + "\n")
         state, meta = load_state(run)
         trainer = cls(run, state, meta)
@@ -251,9 +251,15 @@ def write_figures(run: Run, state, result: dict, out: Path) -> list[Path]:
     titles = [f"seed {s}: {c:.1f}% coverage, {int(a.sum())} skills"
               for s, c, a in zip(run.seeds, result["coverage"], result["active"])]
     steps = int(np.asarray(state.env_steps).max())
+    what = "(guide skill in bold red)" if run.cfg.guide else ""
+    tree = {}
+    if state.tree is not None:  # UPSIDE: each node's own part, its directed part's end dotted
+        tree = {"start": run.engine.max_depth * run.engine.directed, "node_ends": run.engine.directed}
+        guides = np.full_like(guides, -1)
+        what = "(each node's own part; dots end its directed part)"
     written = [plots.skills_figure(run.env, result["positions"], result["active"], guides, titles,
                                    out / "skills.png", suptitle=f"{run.cfg.method} on {run.cfg.env} after "
-                                   f"{steps:,} env steps (guide skill in bold red)")]
+                                   f"{steps:,} env steps {what}", **tree)]
     curve = plots.coverage_curve(read_table(run.dir / "coverage.csv"), out / "coverage.png", label=run.cfg.method)
     return written + ([curve] if curve else [])
 

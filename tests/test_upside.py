@@ -1,0 +1,78 @@
+"""UPSIDE's tree: growth, pruning, the choice of parent, and the order of execution."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from discodance.skills import skillset as sk
+from discodance.train.upside import (ADD, FINALISE, REMOVE, Tree, add_children, choose_parent, leaves,
+                                     path_to_node, tree_step)
+
+K = 10
+
+
+def empty_tree():
+    skills = sk.init_skillset(K, 0, fifo_length=1)
+    tree = Tree(frozen=jnp.zeros(K, bool), depth=jnp.zeros(K, jnp.int32), actors={}, init_rows={},
+                group_parent=jnp.int32(-1), last_change=jnp.int32(0), pruning=jnp.asarray(False),
+                finished=jnp.asarray(False))
+    return skills, tree
+
+
+def with_accuracy(skills, values):
+    fifo = skills.accuracy_fifo.at[: len(values), 0].set(jnp.asarray(values, jnp.float32))
+    return skills._replace(accuracy_fifo=fifo)
+
+
+def test_children_of_the_start_and_below():
+    skills, tree = empty_tree()
+    skills, tree, new = add_children(skills, tree, jnp.int32(-1), 2)
+    np.testing.assert_array_equal(np.nonzero(new)[0], [0, 1])
+    assert list(skills.parent[:2]) == [-1, -1] and list(tree.depth[:2]) == [1, 1]
+    skills, tree, new = add_children(skills, tree, jnp.int32(1), 3)
+    np.testing.assert_array_equal(np.nonzero(new)[0], [2, 3, 4])
+    assert list(skills.parent[2:5]) == [1, 1, 1] and list(tree.depth[2:5]) == [2, 2, 2]
+    assert int(skills.n_active) == 5
+
+
+def test_growth_then_pruning_then_finalising():
+    skills, tree = empty_tree()
+    skills, tree, _ = add_children(skills, tree, jnp.int32(-1), 2)
+    # every child discriminable and fewer than N_max: add one
+    decision, _ = tree_step(with_accuracy(skills, [0.9, 0.8]), tree, eta=0.5, n_max=3)
+    assert int(decision) == ADD
+    skills, tree, _ = add_children(skills, tree, jnp.int32(-1), 1)
+    # at N_max and all discriminable: final
+    assert int(tree_step(with_accuracy(skills, [0.9, 0.8, 0.7]), tree, 0.5, 3)[0]) == FINALISE
+    # one child below eta: remove the least discriminable one
+    decision, worst = tree_step(with_accuracy(skills, [0.9, 0.3, 0.4]), tree, 0.5, 3)
+    assert int(decision) == REMOVE and int(worst) == 1
+    # once pruning, no more children are added: all discriminable -> final
+    pruned = with_accuracy(skills._replace(active=skills.active.at[1].set(False)), [0.9, 0.0, 0.8])
+    assert int(tree_step(pruned, tree._replace(pruning=jnp.asarray(True)), 0.5, 3)[0]) == FINALISE
+
+
+def test_parent_is_the_most_discriminable_leaf():
+    skills, tree = empty_tree()
+    skills, tree, _ = add_children(skills, tree, jnp.int32(-1), 3)
+    tree = tree._replace(frozen=skills.active)
+    skills = with_accuracy(skills, [0.6, 0.95, 0.7])
+    assert int(choose_parent(skills, tree, max_depth=5)) == 1
+    # node 1 gets children: it is no longer a leaf, the next best is node 2
+    skills, tree, _ = add_children(skills, tree, jnp.int32(1), 2)
+    np.testing.assert_array_equal(np.nonzero(leaves(skills, tree))[0], [0, 2])
+    assert int(choose_parent(skills, tree, max_depth=5)) == 2
+    # too deep: no candidate
+    assert int(choose_parent(skills, tree._replace(depth=jnp.full(K, 5)), max_depth=5)) == -2
+
+
+def test_a_leaf_is_executed_after_its_ancestors_in_order():
+    skills, tree = empty_tree()
+    skills, tree, _ = add_children(skills, tree, jnp.int32(-1), 2)   # 0, 1
+    skills, tree, _ = add_children(skills, tree, jnp.int32(1), 2)    # 2, 3 under 1
+    skills, tree, _ = add_children(skills, tree, jnp.int32(3), 1)    # 4 under 3
+    path, n = path_to_node(skills, jnp.int32(4), max_depth=6)
+    assert int(n) == 2 and list(path) == [1, 3, -1, -1, -1, -1]  # run 1, then 3, then 4 itself
+    path, n = path_to_node(skills, jnp.int32(0), max_depth=6)
+    assert int(n) == 0 and list(path) == [-1] * 6
