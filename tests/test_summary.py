@@ -1,0 +1,20 @@
+"""Numbers read back from run directories."""
+
+import pytest
+
+from discodance.eval.summary import coverage_at, mean_std
+
+
+def test_coverage_at_a_budget(tmp_path):
+    (tmp_path / "coverage.csv").write_text(
+        "chunk,seed,env_steps,coverage,buckets,reachable\n"
+        "1,0,100000,40.0,40,100\n1,1,100000,42.0,42,100\n"
+        "2,0,200000,50.0,50,100\n2,1,201500,55.0,55,100\n")
+    assert coverage_at(tmp_path, 200_000) == {0: 50.0, 1: 42.0}
+    assert coverage_at(tmp_path, 10**9) == {0: 50.0, 1: 55.0}
+
+
+def test_mean_and_sample_std():
+    mean, std = mean_std([86.0, 70.0, 100.0])
+    assert mean == pytest.approx(85.333, abs=1e-3) and std == pytest.approx(15.011, abs=1e-3)
+    assert mean_std([52.0]) == (52.0, 0.0)
