@@ -76,3 +76,44 @@ def test_a_leaf_is_executed_after_its_ancestors_in_order():
     assert int(n) == 2 and list(path) == [1, 3, -1, -1, -1, -1]  # run 1, then 3, then 4 itself
     path, n = path_to_node(skills, jnp.int32(0), max_depth=6)
     assert int(n) == 0 and list(path) == [-1] * 6
+
+
+@pytest.mark.slow
+def test_upside_engine_grows_prunes_and_freezes():
+    from conftest import TINY
+
+    from discodance.presets import resolve
+    from discodance.train.engine import make_engine
+    from discodance.train.trainer import make_env
+
+    cfg = resolve("maze/bottleneck", "upside", {**TINY, "upside_phase": 500, "upside_n_max": 3})
+    engine = make_engine(cfg, make_env(cfg))
+    state = engine.warmup(engine.init(jax.random.PRNGKey(0)[None]))
+    assert int(state.skills.n_active[0]) == 2 and int(state.tree.group_parent[0]) == -1
+    # replay rows carry the diffusing flag: 5 directed steps (0) then 5 diffusing steps (1) per episode
+    tags = np.asarray(state.replay.data[0, :20, -1])
+    np.testing.assert_array_equal(tags, [0] * 5 + [1] * 5 + [0] * 5 + [1] * 5)
+    seen = set()
+    for _ in range(12):
+        state, _ = engine.chunk(state)
+        if bool(engine.needs_growth(state)[0]):
+            before = jax.tree.map(lambda x: np.asarray(x[0]), (state.skills, state.tree))
+            state, info = engine.grow(state, jnp.array([True]), jax.random.PRNGKey(1)[None])
+            skills, tree = jax.tree.map(lambda x: np.asarray(x[0]), (state.skills, state.tree))
+            grew = skills.active.sum() - before[0].active.sum()
+            seen.add({1: "add", -1: "remove"}.get(int(grew), "finalise"))
+            if tree.frozen.sum() > before[1].frozen.sum():  # finalised: the group's policies are kept
+                group = tree.frozen & ~before[1].frozen
+                actor = jax.tree.map(lambda x: np.array(x[0]), state.agent.actor)
+                frozen = jax.tree.map(lambda f: f[group][0], tree.actors)
+                # the copy equals the policy at finalisation (the new children's rows were reset since)
+                new = skills.active & ~tree.frozen
+                actor["trunk"]["skill"][new] = frozen["trunk"]["skill"][new]
+                assert all(jax.tree.leaves(jax.tree.map(np.array_equal, frozen, actor)))
+                assert int(state.replay.size[0]) == 0  # the next group trains on its own data
+                parent = int(tree.group_parent)  # the new group hangs under the chosen leaf
+                assert tree.frozen[parent] and (skills.parent[new] == parent).all()
+                assert (tree.depth[new] == tree.depth[parent] + 1).all()
+    assert "add" in seen or "remove" in seen
+    positions = engine.evaluate(state, jax.random.PRNGKey(2)[None])
+    assert positions.shape[-2] == cfg.upside_max_depth * 5 + 10 + 1
