@@ -265,6 +265,7 @@ def _validate(cfg: Config) -> None:
     need(cfg.batch_size <= cfg.replay_size, "batch_size must not exceed replay_size")
     need(not cfg.efficient_walk or cfg.walk_fraction > 0,
          "efficient_walk needs a random walk: set walk_fraction > 0")
+    need(not cfg.efficient_walk or cfg.guide, "efficient_walk is a way to choose the guide: it needs guide=true")
     need(cfg.method not in CONTINUOUS or not (cfg.guide or cfg.grow),
          f"{cfg.method} has continuous skills: guidance and growth need discrete skills (set guide=false grow=false)")
     need(cfg.method != "upside" or not (cfg.guide or cfg.grow),

@@ -17,11 +17,11 @@ import jax
 import jax.numpy as jnp
 
 from discodance.agents.sac import AgentState, act, copy_skill_rows, init_agent, update
+from discodance.errors import ConfigError
+from discodance.methods import build_objective
 from discodance.skills import skillset as sk
 from discodance.skills.guide_selection import select_guide
 from discodance.train import replay as rb
-from discodance.errors import ConfigError
-from discodance.methods import build_objective
 from discodance.train.config import Config
 
 
