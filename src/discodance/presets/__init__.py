@@ -37,8 +37,45 @@ def paper_preset(method: str, env: str) -> dict:
     return preset
 
 
+# The paper's ablations and variants as named presets (docs/presets.md): name -> settings.
+VARIANTS = {
+    "no-guide-coef": ({"apprentice_weighting": False}, "Table 2: every skill an apprentice, weight 1"),
+    "no-random-walk": ({"walk_fraction": 0.0}, "Table 2: the guide among terminal states"),
+    "scratch-init": ({"new_skill_init": "scratch"}, "App. E.3 (a): new skills from their random init"),
+    "kde": ({"density": "kde"}, "App. E.3 (c): KDE density for the guide search"),
+    "walk-0.1": ({"walk_fraction": 0.1}, "App. E.3 (d): random walk of 0.1 T"),
+    "walk-0.5": ({"walk_fraction": 0.5}, "App. E.3 (d): random walk of 0.5 T"),
+    "epsilon-0.3": ({"epsilon": 0.3}, "App. E.3 (e): accuracy threshold 0.3"),
+    "epsilon-0.7": ({"epsilon": 0.7}, "App. E.3 (e): accuracy threshold 0.7"),
+    "efficient-walk": ({"efficient_walk": True}, "App. B: the efficient random walk"),
+    "cells": ({"density": "cells"}, "App. C: cell-count density"),
+    "curriculum": ({"grow": True, "skills": 30, "max_skills": 100}, "App. E.4: a growing skill set (DIAYN, DISDAIN)"),
+    "release": ({"discount": 0.9801, "priority": "softmax", "kl_clamp": True, "skills": 10, "episode_length": 50},
+                "the authors' release's settings"),
+}
+
+
+def split_method(name: str) -> tuple[str, str | None]:
+    """``disco-dance+no-random-walk`` -> ("disco-dance", "no-random-walk")."""
+    method, _, variant = name.partition("+")
+    return method, variant or None
+
+
+def variant_settings(variant: str | None) -> dict:
+    if variant is None:
+        return {}
+    if variant not in VARIANTS:
+        close = difflib.get_close_matches(variant, VARIANTS, n=2)
+        hint = f" Did you mean {' or '.join(close)}?" if close else ""
+        raise ConfigError(f"unknown variant {variant!r}.{hint} Known: {', '.join(VARIANTS)}")
+    return dict(VARIANTS[variant][0])
+
+
 def resolve(env: str, method: str, overrides: dict | None = None) -> Config:
-    """The run's configuration: paper preset for (method, env), then ``overrides``."""
+    """The run's configuration: paper preset for (method, env), then the variant named after
+    a '+' in ``method`` (if any), then ``overrides``."""
+    method, variant = split_method(method)
+    overrides = {**variant_settings(variant), "variant": variant or "", **(overrides or {})}
     if method not in METHODS:
         close = difflib.get_close_matches(method, METHODS, n=2)
         hint = f" Did you mean {' or '.join(close)}?" if close else ""

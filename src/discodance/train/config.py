@@ -24,7 +24,9 @@ class Config:
     env: str = "maze/bottleneck"
     """Environment name, e.g. maze/bottleneck or maze/path/to/map.txt."""
     method: str = "disco-dance"
-    """Skill-discovery method: disco-dance, diayn, disdain, smm, aps, lsd or lsd-disco."""
+    """Skill-discovery method: disco-dance, diayn, disdain, smm, aps, lsd, lsd-disco or upside."""
+    variant: str = ""
+    """The named preset applied on top of the method's (docs/presets.md), e.g. no-random-walk."""
     seeds: int = 1
     """Independent seeds, trained together as a vmap axis in one process."""
     seed: int = 0
@@ -242,6 +244,8 @@ def _validate(cfg: Config) -> None:
         if not ok:
             raise ConfigError(message)
 
+    from discodance.presets import VARIANTS
+    need(cfg.variant in ("",) + tuple(VARIANTS), f"unknown variant {cfg.variant!r}; known: {', '.join(VARIANTS)}")
     for name, choices in CHOICES.items():
         need(getattr(cfg, name) in choices, f"{name}={getattr(cfg, name)!r} is not one of {', '.join(choices)}")
     for name in ("seeds", "steps", "hidden_dim", "batch_size", "replay_size", "update_every", "skills",
