@@ -1,0 +1,41 @@
+"""The paper's settings as presets (Appendix D.3) and the named variants."""
+
+import pytest
+
+from discodance.errors import ConfigError
+from discodance.presets import VARIANTS, resolve
+
+
+@pytest.mark.parametrize("env,steps,skills", [("maze/y", 2_000_000, 50), ("maze/empty", 2_000_000, 50),
+                                              ("maze/bottleneck", 5_000_000, 70)])
+def test_budgets_and_skill_counts(env, steps, skills):
+    dd = resolve(env, "disco-dance")
+    assert (dd.steps, dd.skills, dd.guide, dd.grow, dd.priority) == (steps, 30, True, True, "proportional")
+    for baseline in ("diayn", "disdain", "smm", "lsd"):
+        cfg = resolve(env, baseline)
+        assert (cfg.steps, cfg.skills, cfg.max_skills, cfg.guide, cfg.grow) == (steps, skills, skills, False, False)
+
+
+def test_paper_hyperparameters():
+    cfg = resolve("maze/bottleneck", "disco-dance")
+    assert (cfg.hidden_dim, cfg.batch_size, cfg.lr, cfg.discount, cfg.entropy_coef) == (128, 64, 3e-4, 0.99, 0.2)
+    assert (cfg.guide_coef, cfg.epsilon, cfg.growth_threshold, cfg.walk_fraction) == (1e-4, 0.5, 5, 0.2)
+    assert (resolve("maze/y", "disdain").disdain_members, resolve("maze/y", "disdain").disdain_coef) == (40, 100)
+    assert resolve("maze/y", "smm").smm_state_coef == 0.1
+    aps = resolve("maze/y", "aps")
+    assert (aps.aps_skill_dim, aps.aps_knn_k) == (5, 10)
+    up = resolve("maze/y", "upside")
+    assert (up.upside_T, up.upside_H, up.upside_eta, up.upside_n_start, up.upside_n_max) == (5, 5, 0.5, 2, 8)
+
+
+def test_variants_apply_and_are_recorded():
+    cfg = resolve("maze/bottleneck", "disco-dance+no-guide-coef")
+    assert cfg.method == "disco-dance" and cfg.variant == "no-guide-coef" and not cfg.apprentice_weighting
+    assert resolve("maze/bottleneck", "disco-dance+no-random-walk").walk_fraction == 0.0
+    # --set wins over the variant
+    assert resolve("maze/bottleneck", "disco-dance+walk-0.5", {"walk_fraction": 0.3}).walk_fraction == 0.3
+    for name in VARIANTS:
+        base = "diayn" if name == "curriculum" else "disco-dance"
+        assert resolve("maze/y", f"{base}+{name}").variant == name
+    with pytest.raises(ConfigError, match="Did you mean no-random-walk"):
+        resolve("maze/y", "disco-dance+no-walk")
