@@ -1,4 +1,4 @@
-"""The command line: ``discodance train | eval | plot | bench``."""
+"""The command line: ``discodance train | eval | plot | sweep | table | bench``."""
 
 from __future__ import annotations
 
@@ -102,6 +102,10 @@ def cmd_plot(args) -> int:
     from discodance.train.logger import read_table
     from discodance.train.trainer import evaluate, load_state, open_run, write_figures
 
+    if len(args.run_dirs) == 1 and (args.run_dirs[0] / "sweep.json").exists():
+        for path in plot_sweep(args.run_dirs[0], Path(args.out or args.run_dirs[0])):
+            print(f"wrote {path}")
+        return 0
     runs = [open_run(d) for d in args.run_dirs]
     if len(runs) > 1 and not args.out:
         raise DiscoDanceError("comparing several runs needs --out FOLDER for the joint coverage curve")
@@ -115,6 +119,79 @@ def cmd_plot(args) -> int:
         path = plots.compare_coverage(curves, Path(args.out) / "coverage.png",
                                       title=f"state coverage on {runs[0].cfg.env} (mean ± std over seeds)")
         print(f"wrote {path}")
+    return 0
+
+
+def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
+    """Per maze, every method's coverage curve on one axis; and the paper's Figure 4: each
+    method's skills on Bottleneck side by side (its first seed)."""
+    import numpy as np
+
+    from discodance.eval import plots
+    from discodance.eval.paper import NAMES
+    from discodance.sweep import sweep_runs
+    from discodance.train.logger import read_table
+    from discodance.train.trainer import evaluate, load_state, open_run
+
+    out.mkdir(parents=True, exist_ok=True)
+    by_env: dict[str, dict[str, list]] = {}
+    for run in sweep_runs(sweep_dir):
+        rows = read_table(sweep_dir / run["path"] / "coverage.csv")
+        curve = by_env.setdefault(run["env"], {}).setdefault(run["method"], [])
+        curve.extend({**r, "chunk": r["chunk"]} for r in rows)
+    written = []
+    for env, curves in by_env.items():
+        name = env.replace("/", "-").replace(".", "_")
+        written.append(plots.compare_coverage(curves, out / f"coverage-{name}.png",
+                                              title=f"state coverage on {env} (mean ± std over seeds)"))
+    panels = []
+    for run in sweep_runs(sweep_dir):
+        if run["env"] == "maze/bottleneck" and run["first_seed"] == 0 and (sweep_dir / run["path"] / "eval.json").exists():
+            opened = open_run(sweep_dir / run["path"])
+            state, meta = load_state(opened)
+            result = evaluate(opened, state, meta["chunk"])
+            guide = int(np.where(np.asarray(state.skills.has_guide)[0], np.asarray(state.skills.guide)[0], -1))
+            label = NAMES.get(run["method"].split("+")[0], run["method"]) + \
+                (f" ({run['method'].split('+')[1]})" if "+" in run["method"] else "")
+            panels.append((opened.env, result["positions"][0], result["active"][0], guide,
+                           f"{label}: {result['coverage'][0]:.1f}%"))
+    if panels:
+        written.append(plots.panels_figure(panels, out / "figure4-bottleneck-skills.png",
+                                           "skills of every method on Bottleneck (first seed; guide in bold red)"))
+    return written
+
+
+def cmd_sweep(args) -> int:
+    from discodance import sweep
+
+    specs = sweep.expand(args.methods.split(","), args.envs.split(","), args.seeds, args.seeds_per_run, args.steps,
+                         args.set)
+    backend = (sweep.RayBackend(args.address, args.workers) if args.backend == "ray"
+               else sweep.LocalBackend(args.workers))
+    result = sweep.run_sweep(specs, args.out, backend, progress=not args.no_progress)
+    print(f"sweep {args.out}: {len(result['done'])} of {len(specs)} runs complete "
+          f"({len(result['skipped'])} already were), {len(result['failed'])} failed")
+    for spec, code, log in result["failed"]:
+        print(f"  failed: {spec.relpath} (exit {code}), log {log}")
+    return 1 if result["failed"] else 0
+
+
+def cmd_table(args) -> int:
+    from discodance.eval import tables
+
+    cells = tables.collect(args.sweep_dir)
+    if not cells:
+        raise DiscoDanceError(f"{args.sweep_dir} holds no finished runs (no eval.json below it)")
+    out = Path(args.out or args.sweep_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    for name, make in (("table1", tables.table1), ("table2", tables.table2)):
+        markdown = make(cells) + "\n\n" + tables.NOTE + "\n"
+        (out / f"{name}.md").write_text(markdown)
+        (out / f"{name}.tex").write_text(make(cells, latex=True) + "\n")
+        title = "Table 1(a): state coverage on the 2D mazes" if name == "table1" else \
+            "Table 2: DISCO-DANCE's components on Bottleneck"
+        print(f"{title}\n\n{markdown}")
+    print(f"wrote {out}/table1.md, table1.tex, table2.md, table2.tex")
     return 0
 
 
@@ -159,6 +236,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, help="folder for the figures (default: the run directory); with several "
                                             "runs, where the joint coverage curve goes")
     p.set_defaults(fn=cmd_plot)
+
+    p = sub.add_parser("sweep", help="many runs: methods x environments x seeds, local processes or Ray")
+    p.add_argument("--methods", required=True, help="comma-separated, e.g. disco-dance,diayn,disco-dance+no-random-walk")
+    p.add_argument("--envs", required=True, help="comma-separated, e.g. maze/y,maze/bottleneck")
+    p.add_argument("--seeds", type=int, default=3, help="seeds per (method, env), 0 .. seeds-1 (default 3)")
+    p.add_argument("--seeds-per-run", dest="seeds_per_run", type=int,
+                   help="seeds vmapped in one run (default: all of them)")
+    p.add_argument("--steps", type=int, help="env-step budget per seed (default: the paper's)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="a setting for every run")
+    p.add_argument("--out", type=Path, required=True, help="the sweep directory")
+    p.add_argument("--backend", choices=("local", "ray"), default="local")
+    p.add_argument("--address", help="Ray: address of an existing cluster (default: start a local one)")
+    p.add_argument("--workers", type=int, help="runs at once (default: one per core)")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(fn=cmd_sweep)
+
+    p = sub.add_parser("table", help="the paper's Table 1(a) and Table 2 from a sweep, next to its numbers")
+    p.add_argument("sweep_dir", type=Path)
+    p.add_argument("--out", type=Path, help="folder for table1/2 .md and .tex (default: the sweep directory)")
+    p.set_defaults(fn=cmd_table)
 
     p = sub.add_parser("bench", help="training throughput and its share of the machine's matmul rate")
     p.add_argument("--env", default="maze/bottleneck")

@@ -121,3 +121,22 @@ def compare_coverage(curves: dict[str, list[dict]], path: Path, title: str = "")
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return Path(path)
+
+
+def panels_figure(panels, path: Path, suptitle: str = "") -> Path:
+    """One panel per (env, positions (K, E, T+1, 2), active (K,), guide, title)."""
+    n = len(panels)
+    cols = min(n, 4)
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 3.3 * rows + 0.5), squeeze=False)
+    for ax, panel in zip(axes.flat, panels):
+        env, positions, active, guide, title = panel
+        draw_skills(ax, env, positions, active, guide if guide >= 0 else None, title)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    if suptitle:
+        fig.suptitle(suptitle, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return Path(path)

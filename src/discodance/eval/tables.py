@@ -1,0 +1,111 @@
+"""The paper's tables from a sweep: Table 1(a) (every method on every 2D maze) and Table 2
+(DISCO-DANCE's components on Bottleneck), next to the paper's numbers, as Markdown and LaTeX.
+
+A cell is the mean +- sample std of the final coverage over every seed of the cell's runs.
+The best mean of a column is bold (ties: all of them). A cell is marked when it has no runs
+(-), when its runs stopped short of the paper's budget (dagger), and with its seed count.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from discodance.eval import paper
+from discodance.eval.summary import mean_std
+
+
+@dataclass
+class Cell:
+    coverage: list[float]
+    env_steps: int      # the fewest env steps any of its seeds trained
+    budget: int         # the paper's budget for the cell
+
+    @property
+    def short(self) -> bool:
+        return self.env_steps < self.budget
+
+    @property
+    def stats(self) -> tuple[float, float]:
+        return mean_std(self.coverage)
+
+
+def collect(sweep_dir: Path) -> dict[tuple[str, str], Cell]:
+    """Every finished run under ``sweep_dir``: {(maze, method[+variant]): Cell}."""
+    cells: dict[tuple[str, str], Cell] = {}
+    for summary_path in sorted(Path(sweep_dir).rglob("eval.json")):
+        config = json.loads((summary_path.parent / "config.json").read_text())
+        summary = json.loads(summary_path.read_text())
+        maze = config["env"].partition("/")[2]
+        method = config["method"] + (f"+{config['variant']}" if config.get("variant") else "")
+        budget = paper.BUDGET.get(maze, config["steps"])
+        cell = cells.setdefault((maze, method), Cell([], min(summary["env_steps"]), budget))
+        cell.coverage.extend(summary["coverage"])
+        cell.env_steps = min(cell.env_steps, min(summary["env_steps"]))
+    return cells
+
+
+def best_means(cells: dict, rows, columns) -> set[tuple[str, str]]:
+    """The (column, row) keys holding the best mean of each column."""
+    best = set()
+    for col in columns:
+        means = {row: cells[(col, row)].stats[0] for row in rows if (col, row) in cells}
+        if means:
+            top = max(means.values())
+            best |= {(col, row) for row, m in means.items() if abs(m - top) < 1e-9}
+    return best
+
+
+def _fmt(mean: float, std: float) -> str:
+    return f"{mean:.1f} ± {std:.1f}"
+
+
+def _cell_text(cells, key, best, latex: bool) -> str:
+    if key not in cells:
+        return "–"
+    cell = cells[key]
+    text = _fmt(*cell.stats)
+    if key in best:
+        text = f"\\textbf{{{text}}}" if latex else f"**{text}**"
+    marks = ("$^\\dagger$" if latex else "†") if cell.short else ""
+    return f"{text}{marks} [{len(cell.coverage)}]"
+
+
+def render(cells, rows: dict[str, str], columns: dict[str, str], paper_numbers, latex: bool) -> str:
+    """A table: one row per method, for each column our cell and the paper's side by side."""
+    best = best_means(cells, rows, columns)
+    header = ["method"] + [f"{name} ({'ours' if i % 2 == 0 else 'paper'})"
+                           for name in columns.values() for i in range(2)]
+    lines = []
+    for row, label in rows.items():
+        line = [label]
+        for col in columns:
+            line.append(_cell_text(cells, (col, row), best, latex))
+            reported = paper_numbers(row, col)
+            line.append("–" if reported is None else _fmt(*reported))
+        lines.append(line)
+    if latex:
+        spec = "l" + "rr" * len(columns)
+        body = " \\\\\n".join(" & ".join(line).replace("±", "$\\pm$").replace("–", "--") for line in lines)
+        head = " & ".join(header)
+        return f"\\begin{{tabular}}{{{spec}}}\n\\toprule\n{head} \\\\\n\\midrule\n{body} \\\\\n\\bottomrule\n\\end{{tabular}}"
+    sep = "|" + "|".join("---" for _ in header) + "|"
+    return "\n".join(["| " + " | ".join(header) + " |", sep] + ["| " + " | ".join(line) + " |" for line in lines])
+
+
+NOTE = ("Mean ± sample std of the final state coverage (%) over seeds; [n] seeds; bold: best mean of the "
+        "column; † fewer env steps than the paper's budget (2M on the 5x5 mazes, 5M on Bottleneck); – no runs. "
+        "The paper reports 10 seeds.")
+
+
+def table1(cells, latex: bool = False) -> str:
+    rows = {m: paper.NAMES[m] for m in paper.TABLE1_METHODS}
+    cols = {m: m.capitalize() if m != "bottleneck" else "Bottleneck" for m in paper.TABLE1_MAZES}
+    cols["y"], cols["w"], cols["s"] = "Y", "W", "S"
+    return render(cells, rows, cols, lambda r, c: paper.TABLE1.get(r, {}).get(c), latex)
+
+
+def table2(cells, latex: bool = False) -> str:
+    return render(cells, paper.TABLE2_ROWS, {"bottleneck": "Bottleneck"},
+                  lambda r, c: paper.TABLE2.get(r), latex)

@@ -1,0 +1,278 @@
+"""Sweeps: methods x environments x seeds, as many runs, on local processes or a Ray cluster.
+
+A sweep is a directory: ``sweep.json`` records what was asked for, and every run lives in
+``<env>/<method>/seeds-<first>-<last>/``, an ordinary run directory (docs/runs.md). Seeds
+are vmapped inside a run (``--seeds-per-run`` of them); running a sweep again skips the runs
+that are complete, resumes the interrupted ones from their checkpoints, and starts the
+rest, so raising ``--seeds`` later adds runs for the new seeds only.
+
+Backends: ``local`` runs one process per core, each pinned to its core (the fastest layout on
+a CPU); ``ray`` sends each run as a task to a Ray cluster (``--address``) or to a local Ray
+instance, with a GPU per task when the cluster has GPUs. Run directories must be on a file
+system every worker sees.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from discodance.errors import ConfigError
+from discodance.presets import split_method, variant_settings
+from discodance.train.config import apply_overrides
+
+SWEEP_FILE = "sweep.json"
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep: a method (with its variant) on an environment, for a group of seeds."""
+
+    method: str
+    env: str
+    first_seed: int
+    seeds: int
+    steps: int | None = None
+    settings: tuple[str, ...] = ()
+
+    @property
+    def relpath(self) -> Path:
+        env = self.env.replace("/", "-").replace(".", "_")
+        return Path(env) / self.method / f"seeds-{self.first_seed}-{self.first_seed + self.seeds - 1}"
+
+    def train_args(self, run_dir: Path) -> list[str]:
+        args = ["train", "--env", self.env, "--method", self.method, "--seeds", str(self.seeds),
+                "--set", f"seed={self.first_seed}", "--out", str(run_dir), "--no-progress"]
+        if self.steps is not None:
+            args += ["--steps", str(self.steps)]
+        for pair in self.settings:
+            args += ["--set", pair]
+        return args
+
+
+def expand(methods: list[str], envs: list[str], seeds: int, seeds_per_run: int | None = None,
+           steps: int | None = None, settings: list[str] | None = None) -> list[RunSpec]:
+    """The runs of a sweep: every (method, env), seeds 0..seeds-1 in groups of ``seeds_per_run``."""
+    if seeds < 1:
+        raise ConfigError(f"--seeds must be at least 1, got {seeds}")
+    per_run = seeds_per_run or seeds
+    if per_run < 1:
+        raise ConfigError(f"--seeds-per-run must be at least 1, got {per_run}")
+    settings = list(settings or [])
+    apply_overrides({}, settings)  # fail on a bad setting before anything runs
+    specs = []
+    for method in methods:
+        variant_settings(split_method(method)[1])  # fail on an unknown variant now
+        for env in envs:
+            for first in range(0, seeds, per_run):
+                specs.append(RunSpec(method=method, env=env, first_seed=first, seeds=min(per_run, seeds - first),
+                                     steps=steps, settings=tuple(settings)))
+    return specs
+
+
+def run_state(run_dir: Path) -> str:
+    """'done' (eval.json written at the run's budget), 'resume' (a checkpoint to continue
+    from) or 'new'."""
+    run_dir = Path(run_dir)
+    summary, config = run_dir / "eval.json", run_dir / "config.json"
+    if summary.exists() and config.exists():
+        budget = json.loads(config.read_text())["steps"]
+        if min(json.loads(summary.read_text())["env_steps"]) >= budget:
+            return "done"
+    if (run_dir / "checkpoint.npz").exists() or (run_dir / "checkpoint.prev.npz").exists():
+        return "resume"
+    return "new"
+
+
+def command(spec: RunSpec, sweep_dir: Path, state: str, cpu: int | None = None) -> list[str]:
+    """The command that advances ``spec``: start it, or resume it (raising its budget if asked)."""
+    run_dir = Path(sweep_dir) / spec.relpath
+    base = [sys.executable, "-m", "discodance.cli"] + (["--cpus", str(cpu)] if cpu is not None else [])
+    if state == "resume":
+        return base + ["train", "--resume", str(run_dir), "--no-progress"] + \
+            (["--steps", str(spec.steps)] if spec.steps is not None else [])
+    return base + spec.train_args(run_dir)
+
+
+def _prepare(spec: RunSpec, sweep_dir: Path) -> str:
+    """The run's state; a directory left without checkpoint by a crash is cleared to start anew."""
+    run_dir = Path(sweep_dir) / spec.relpath
+    state = run_state(run_dir)
+    if state == "new" and run_dir.exists():
+        shutil.rmtree(run_dir)
+    run_dir.parent.mkdir(parents=True, exist_ok=True)
+    return state
+
+
+def log_path(spec: RunSpec, sweep_dir: Path) -> Path:
+    return Path(sweep_dir) / f"{spec.relpath}.log"
+
+
+# ---------------------------------------------------------------------------------- backends
+
+class LocalBackend:
+    """Up to ``workers`` runs at once as local processes, each pinned to its own core."""
+
+    def __init__(self, workers: int | None = None):
+        cores = sorted(os.sched_getaffinity(0))
+        self.workers = workers or len(cores)
+        self.cores = cores if self.workers <= len(cores) else None  # pin only one process per core
+
+    def run(self, jobs, on_event):
+        """``jobs``: (spec, state, sweep dir) triples; ``on_event(kind, spec, info)`` hears of every
+        start and end. Returns {spec: exit code}."""
+        pending, running, codes = list(jobs), {}, {}
+        free = list(range(self.workers))
+        while pending or running:
+            while pending and free:
+                slot = free.pop(0)
+                spec, state, sweep_dir = pending.pop(0)
+                cpu = None if self.cores is None else self.cores[slot % len(self.cores)]
+                log = open(log_path(spec, sweep_dir), "a")
+                proc = subprocess.Popen(command(spec, sweep_dir, state, cpu), stdout=log, stderr=subprocess.STDOUT)
+                running[proc] = (spec, slot, log)
+                on_event("start", spec, state)
+            time.sleep(0.5)
+            for proc in [p for p in running if p.poll() is not None]:
+                spec, slot, log = running.pop(proc)
+                log.close()
+                free.append(slot)
+                codes[spec] = proc.returncode
+                on_event("end", spec, proc.returncode)
+            on_event("tick", None, None)
+        return codes
+
+
+class RayBackend:
+    """Each run a Ray task (one CPU, and a GPU when the cluster has them)."""
+
+    def __init__(self, address: str | None = None, workers: int | None = None):
+        try:
+            import ray
+        except ImportError:
+            raise ConfigError("--backend ray needs Ray: pip install 'discodance[ray]'") from None
+        self.ray = ray
+        if not ray.is_initialized():
+            kwargs = {"address": address} if address else {"num_cpus": workers or os.cpu_count()}
+            ray.init(include_dashboard=False, log_to_driver=False, ignore_reinit_error=True, **kwargs)
+        self.gpus = 1 if ray.cluster_resources().get("GPU", 0) >= 1 else 0
+
+    def run(self, jobs, on_event):
+        ray = self.ray
+
+        @ray.remote(num_cpus=1, num_gpus=self.gpus)
+        def advance(cmd, log):
+            cmd = [sys.executable] + cmd[1:]  # the worker's own Python
+            with open(log, "a") as f:
+                return subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT).returncode
+
+        futures = {}
+        for spec, state, sweep_dir in jobs:
+            futures[advance.remote(command(spec, sweep_dir, state), str(log_path(spec, sweep_dir)))] = spec
+            on_event("start", spec, state)
+        codes = {}
+        while futures:
+            done, _ = ray.wait(list(futures), timeout=1.0)
+            for ref in done:
+                spec = futures.pop(ref)
+                codes[spec] = ray.get(ref)
+                on_event("end", spec, codes[spec])
+            on_event("tick", None, None)
+        return codes
+
+
+# ---------------------------------------------------------------------------------- the sweep
+
+def run_sweep(specs: list[RunSpec], sweep_dir: Path, backend, progress: bool = True) -> dict:
+    """Advance every run of the sweep; returns {'done': [...], 'failed': [(spec, code, log)]}."""
+    sweep_dir = Path(sweep_dir)
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+    _record(sweep_dir, specs)
+    states = {spec: _prepare(spec, sweep_dir) for spec in specs}
+    todo = [(spec, states[spec], sweep_dir) for spec in specs if states[spec] != "done"]
+    already = [spec for spec in specs if states[spec] == "done"]
+    display = SweepProgress(len(specs), len(already), enabled=progress)
+    failed, finished = [], list(already)
+
+    def on_event(kind, spec, info):
+        if kind == "start":
+            display.started(spec, info)
+        elif kind == "end":
+            if info == 0:
+                finished.append(spec)
+            else:
+                failed.append((spec, info, log_path(spec, sweep_dir)))
+                display.note(f"run {spec.relpath} failed (exit {info}); see {log_path(spec, sweep_dir)}")
+            display.ended(info == 0)
+        display.show()
+
+    if todo:
+        backend.run(todo, on_event)
+    display.close()
+    return {"done": finished, "failed": failed, "skipped": already}
+
+
+def _record(sweep_dir: Path, specs: list[RunSpec]) -> None:
+    """sweep.json: every run ever asked for in this directory."""
+    path = sweep_dir / SWEEP_FILE
+    known = json.loads(path.read_text())["runs"] if path.exists() else []
+    names = {r["path"] for r in known}
+    for spec in specs:
+        if str(spec.relpath) not in names:
+            known.append({"path": str(spec.relpath), **dataclasses.asdict(spec)})
+    path.write_text(json.dumps({"runs": known}, indent=2) + "\n")
+
+
+def sweep_runs(sweep_dir: Path) -> list[dict]:
+    """The runs recorded in a sweep directory."""
+    path = Path(sweep_dir) / SWEEP_FILE
+    if not path.exists():
+        raise ConfigError(f"{sweep_dir} is not a sweep directory (no {SWEEP_FILE}); start one with "
+                          f"`discodance sweep --out {sweep_dir} ...`")
+    return json.loads(path.read_text())["runs"]
+
+
+class SweepProgress:
+    """One status line: runs done, running, failed, and an ETA from the runs' pace."""
+
+    def __init__(self, total: int, done: int, enabled: bool = True):
+        self.total, self.done, self.running, self.failed = total, done, 0, 0
+        self.enabled = enabled
+        self.start, self.finished_here, self.last = time.time(), 0, 0.0
+        self.tty = sys.stderr.isatty()
+
+    def started(self, spec, state):
+        self.running += 1
+
+    def ended(self, ok: bool):
+        self.running -= 1
+        self.done += ok
+        self.failed += not ok
+        self.finished_here += 1
+
+    def note(self, text: str):
+        if self.enabled:
+            print(("\n" if self.tty else "") + text, file=sys.stderr, flush=True)
+
+    def show(self):
+        if not self.enabled or (not self.tty and time.time() - self.last < 30 and self.running):
+            return
+        self.last = time.time()
+        left = self.total - self.done - self.failed
+        eta = "?"
+        if self.finished_here:
+            per_run = (time.time() - self.start) / self.finished_here
+            eta = f"{per_run * left / max(self.running, 1) / 60:.0f} min"
+        line = (f"sweep: {self.done}/{self.total} runs done, {self.running} running, {self.failed} failed"
+                f" | ETA {eta}")
+        print(("\r" + line) if self.tty else line, end="" if self.tty else "\n", file=sys.stderr, flush=True)
+
+    def close(self):
+        if self.enabled and self.tty:
+            print(file=sys.stderr)

@@ -1,0 +1,118 @@
+"""Sweeps (expansion, skip, resume, failures; local processes and Ray) and the paper's tables."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from discodance import sweep
+from discodance.cli import main
+from discodance.errors import ConfigError
+from discodance.eval import tables
+
+TINY = ["hidden_dim=32", "batch_size=32", "replay_size=2000", "check_every=500", "seed_steps=0", "eval_episodes=1",
+        "eval_every=1000", "checkpoint_every=1000", "skills=4", "max_skills=4"]
+
+
+def test_expansion_into_runs_and_seed_groups():
+    specs = sweep.expand(["diayn", "disco-dance+no-random-walk"], ["maze/y", "maze/bottleneck"], seeds=7,
+                         seeds_per_run=3, steps=1000, settings=["lr=1e-3"])
+    assert len(specs) == 2 * 2 * 3
+    groups = [(s.first_seed, s.seeds) for s in specs if s.method == "diayn" and s.env == "maze/y"]
+    assert groups == [(0, 3), (3, 3), (6, 1)]
+    assert str(specs[-1].relpath) == "maze-bottleneck/disco-dance+no-random-walk/seeds-6-6"
+    args = specs[0].train_args(Path("out"))
+    assert args[args.index("--seeds") + 1] == "3" and "seed=0" in args and "lr=1e-3" in args
+    with pytest.raises(ConfigError, match="unknown setting"):
+        sweep.expand(["diayn"], ["maze/y"], 1, settings=["learning_rate=1"])
+    with pytest.raises(ConfigError, match="unknown variant"):
+        sweep.expand(["diayn+nope"], ["maze/y"], 1)
+
+
+def test_run_state(tmp_path):
+    run = tmp_path / "run"
+    assert sweep.run_state(run) == "new"
+    run.mkdir()
+    (run / "config.json").write_text(json.dumps({"steps": 1000}))
+    (run / "checkpoint.npz").write_bytes(b"x")
+    assert sweep.run_state(run) == "resume"
+    (run / "eval.json").write_text(json.dumps({"env_steps": [500, 1000]}))
+    assert sweep.run_state(run) == "resume"  # one seed short of its budget
+    (run / "eval.json").write_text(json.dumps({"env_steps": [1000, 1000]}))
+    assert sweep.run_state(run) == "done"
+
+
+@pytest.mark.slow
+def test_local_sweep_skips_resumes_extends_and_reports_failures(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    base = ["sweep", "--methods", "diayn", "--envs", "maze/y,maze/bottleneck", "--steps", "1000", "--out", str(out),
+            "--no-progress", "--seeds-per-run", "1"] + [x for s in TINY for x in ("--set", s)]
+    assert main(base + ["--seeds", "1"]) == 0
+    runs = sorted(p.parent for p in out.rglob("eval.json"))
+    assert [str(r.relative_to(out)) for r in runs] == ["maze-bottleneck/diayn/seeds-0-0", "maze-y/diayn/seeds-0-0"]
+    assert "2 of 2 runs complete (0 already were)" in capsys.readouterr().out
+    # complete runs are skipped; an interrupted one (checkpoint, no final eval) is resumed
+    (out / "maze-y/diayn/seeds-0-0/eval.json").unlink()
+    stamp = (out / "maze-bottleneck/diayn/seeds-0-0/eval.json").stat().st_mtime
+    # more seeds: only the new seed group runs
+    assert main(base + ["--seeds", "2"]) == 0
+    text = capsys.readouterr().out
+    assert "4 of 4 runs complete (1 already were)" in text
+    assert (out / "maze-y/diayn/seeds-0-0/eval.json").exists()
+    assert (out / "maze-bottleneck/diayn/seeds-0-0/eval.json").stat().st_mtime == stamp
+    assert (out / "maze-y/diayn/seeds-1-1/eval.json").exists()
+    # a run that fails is reported with its log; the others still run
+    bad = ["sweep", "--methods", "diayn,smm", "--envs", "maze/y", "--steps", "1000", "--seeds", "1",
+           "--out", str(tmp_path / "bad"), "--no-progress", "--set", "update_every=1000"]
+    assert main(bad) == 1
+    text = capsys.readouterr().out
+    assert "2 failed" in text and "maze-y/diayn/seeds-0-0.log" in text
+    assert "update_every=1000 exceeds the episode length" in (tmp_path / "bad/maze-y/diayn/seeds-0-0.log").read_text()
+    # tables and figures from the sweep
+    assert main(["table", str(out)]) == 0
+    assert "DIAYN" in (out / "table1.md").read_text() and "\\toprule" in (out / "table2.tex").read_text()
+    assert main(["plot", str(out)]) == 0
+    assert (out / "coverage-maze-y.png").exists() and (out / "figure4-bottleneck-skills.png").exists()
+
+
+@pytest.mark.slow
+def test_ray_backend_on_a_local_instance(tmp_path):
+    ray = pytest.importorskip("ray")
+    specs = sweep.expand(["diayn"], ["maze/w"], seeds=1, steps=1000, settings=TINY)
+    try:
+        result = sweep.run_sweep(specs, tmp_path, sweep.RayBackend(workers=1), progress=False)
+    finally:
+        ray.shutdown()
+    assert len(result["done"]) == 1 and not result["failed"]
+    summary = json.loads((tmp_path / "maze-w/diayn/seeds-0-0/eval.json").read_text())
+    assert summary["env_steps"] == [1000]
+
+
+# ---- the tables' maths ------------------------------------------------------------------
+def fake_run(root, env, method, variant, coverage, steps):
+    run = root / env.replace("/", "-") / (method + (f"+{variant}" if variant else "")) / f"seeds-{len(list(root.rglob('*')))}"
+    run.mkdir(parents=True)
+    (run / "config.json").write_text(json.dumps({"env": env, "method": method, "variant": variant, "steps": steps}))
+    (run / "eval.json").write_text(json.dumps({"coverage": coverage, "env_steps": [steps] * len(coverage)}))
+
+
+def test_table_cells_means_bold_and_marks(tmp_path):
+    fake_run(tmp_path, "maze/bottleneck", "disco-dance", "", [90.0, 80.0], 5_000_000)
+    fake_run(tmp_path, "maze/bottleneck", "disco-dance", "", [70.0], 5_000_000)     # a second seed group
+    fake_run(tmp_path, "maze/bottleneck", "diayn", "", [50.0, 54.0, 52.0], 1_000_000)  # a smaller budget
+    fake_run(tmp_path, "maze/bottleneck", "disco-dance", "no-random-walk", [60.0, 62.0], 5_000_000)
+    fake_run(tmp_path, "maze/y", "smm", "", [80.0, 80.0], 2_000_000)
+    fake_run(tmp_path, "maze/y", "aps", "", [80.0, 80.0], 2_000_000)  # a tie for the best mean
+    cells = tables.collect(tmp_path)
+    dd = cells[("bottleneck", "disco-dance")]
+    assert dd.coverage == [90.0, 80.0, 70.0] and dd.stats == pytest.approx((80.0, 10.0))
+    assert not dd.short and cells[("bottleneck", "diayn")].short
+    md = tables.table1(cells)
+    row = {line.split(" | ")[0].strip("| "): line for line in md.splitlines()[2:]}
+    assert "**80.0 ± 10.0** [3]" in row["DISCO-DANCE"] and "86.3 ± 17.0" in row["DISCO-DANCE"]
+    assert "52.0 ± 2.0† [3]" in row["DIAYN"] and "**" not in row["DIAYN"].split("|")[10]
+    assert "**80.0 ± 0.0** [2]" in row["SMM"] and "**80.0 ± 0.0** [2]" in row["APS"]  # ties are all bold
+    assert row["UPSIDE"].count("–") == 5  # no runs: every ours-cell marked
+    t2 = tables.table2(cells)
+    assert "DISCO-DANCE w/o random walk | 61.0 ± 1.4 [2] | 70.3 ± 10.7" in t2
+    assert "\\textbf{80.0 $\\pm$ 10.0} [3]" in tables.table2(cells, latex=True)
