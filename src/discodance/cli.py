@@ -115,7 +115,9 @@ def cmd_plot(args) -> int:
         for path in write_figures(run, state, evaluate(run, state, meta["chunk"]), out):
             print(f"wrote {path}")
     if len(runs) > 1:
-        curves = {f"{r.cfg.method} {r.dir.name}": read_table(r.dir / "coverage.csv") for r in runs}
+        names = [r.cfg.method + (f"+{r.cfg.variant}" if r.cfg.variant else "") for r in runs]
+        labels = [n if names.count(n) == 1 else f"{n} ({r.dir})" for n, r in zip(names, runs)]
+        curves = {label: read_table(r.dir / "coverage.csv") for label, r in zip(labels, runs)}
         path = plots.compare_coverage(curves, Path(args.out) / "coverage.png",
                                       title=f"state coverage on {runs[0].cfg.env} (mean ± std over seeds)")
         print(f"wrote {path}")
