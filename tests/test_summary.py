@@ -10,8 +10,10 @@ def test_coverage_at_a_budget(tmp_path):
         "chunk,seed,env_steps,coverage,buckets,reachable\n"
         "1,0,100000,40.0,40,100\n1,1,100000,42.0,42,100\n"
         "2,0,200000,50.0,50,100\n2,1,201500,55.0,55,100\n")
-    assert coverage_at(tmp_path, 200_000) == {0: 50.0, 1: 42.0}
-    assert coverage_at(tmp_path, 10**9) == {0: 50.0, 1: 55.0}
+    assert coverage_at(tmp_path, 100_000) == {0: 40.0, 1: 42.0}
+    assert coverage_at(tmp_path, 150_000) == {0: 50.0, 1: 55.0}  # the evaluation that ends such a run
+    assert coverage_at(tmp_path, 200_000) == {0: 50.0, 1: 55.0}
+    assert coverage_at(tmp_path, 10**9) == {0: 50.0, 1: 55.0}    # never got there: the last one
 
 
 def test_mean_and_sample_std():

@@ -111,9 +111,32 @@ def test_table_cells_means_bold_and_marks(tmp_path):
     md = tables.table1(cells)
     row = {line.split(" | ")[0].strip("| "): line for line in md.splitlines()[2:]}
     assert "**80.0 ± 10.0** [3]" in row["DISCO-DANCE"] and "86.3 ± 17.0" in row["DISCO-DANCE"]
-    assert "52.0 ± 2.0† [3]" in row["DIAYN"] and "**" not in row["DIAYN"].split("|")[10]
+    assert "52.0 ± 2.0† [3, 1M]" in row["DIAYN"] and "**" not in row["DIAYN"].split("|")[10]
     assert "**80.0 ± 0.0** [2]" in row["SMM"] and "**80.0 ± 0.0** [2]" in row["APS"]  # ties are all bold
     assert row["UPSIDE"].count("–") == 5  # no runs: every ours-cell marked
     t2 = tables.table2(cells)
     assert "DISCO-DANCE w/o random walk | 61.0 ± 1.4 [2] | 70.3 ± 10.7" in t2
     assert "\\textbf{80.0 $\\pm$ 10.0} [3]" in tables.table2(cells, latex=True)
+
+
+def test_table_at_one_budget_from_coverage_csv(tmp_path):
+    """--at reads each seed's evaluation for the budget (the first at or after it), finished or not."""
+    run = tmp_path / "long"
+    run.mkdir()
+    (run / "config.json").write_text(json.dumps({"env": "maze/bottleneck", "method": "diayn", "steps": 5_000_000}))
+    (run / "coverage.csv").write_text("chunk,seed,env_steps,coverage,buckets,reachable\n"
+                                      "1,0,100000,40.0,40,100\n1,1,100000,44.0,44,100\n"
+                                      "2,0,200000,46.0,46,100\n2,1,200000,50.0,50,100\n"
+                                      "3,0,300000,99.0,99,100\n3,1,300000,99.0,99,100\n")
+    short = tmp_path / "short"  # stopped at 100k: counted at 100k, and its budget says so
+    short.mkdir()
+    (short / "config.json").write_text(json.dumps({"env": "maze/bottleneck", "method": "smm", "steps": 500_000}))
+    (short / "coverage.csv").write_text("chunk,seed,env_steps,coverage,buckets,reachable\n1,0,100000,30.0,30,100\n")
+    cells = tables.collect(tmp_path, at=200_000)
+    assert cells[("bottleneck", "diayn")].coverage == [46.0, 50.0]
+    assert cells[("bottleneck", "diayn")].env_steps == 200_000
+    assert cells[("bottleneck", "smm")].env_steps == 100_000
+    md = tables.table1(cells)
+    assert "**48.0 ± 2.8**† [2, 200k]" in md and "30.0 ± 0.0† [1, 100k]" in md
+    assert "200,000 env steps" in tables.note(200_000)
+    assert tables.collect(tmp_path) == {}  # no eval.json: no finished runs

@@ -181,13 +181,16 @@ def cmd_sweep(args) -> int:
 def cmd_table(args) -> int:
     from discodance.eval import tables
 
-    cells = tables.collect(args.sweep_dir)
+    if args.at is not None and args.at < 1:
+        raise DiscoDanceError(f"--at must be a positive number of env steps, got {args.at}")
+    cells = tables.collect(args.sweep_dir, at=args.at)
     if not cells:
-        raise DiscoDanceError(f"{args.sweep_dir} holds no finished runs (no eval.json below it)")
+        found = "no evaluations (coverage.csv) below it" if args.at else "no finished runs (no eval.json below it)"
+        raise DiscoDanceError(f"{args.sweep_dir} holds {found}")
     out = Path(args.out or args.sweep_dir)
     out.mkdir(parents=True, exist_ok=True)
     for name, make in (("table1", tables.table1), ("table2", tables.table2)):
-        markdown = make(cells) + "\n\n" + tables.NOTE + "\n"
+        markdown = make(cells) + "\n\n" + tables.note(args.at) + "\n"
         (out / f"{name}.md").write_text(markdown)
         (out / f"{name}.tex").write_text(make(cells, latex=True) + "\n")
         title = "Table 1(a): state coverage on the 2D mazes" if name == "table1" else \
@@ -257,6 +260,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("table", help="the paper's Table 1(a) and Table 2 from a sweep, next to its numbers")
     p.add_argument("sweep_dir", type=Path)
     p.add_argument("--out", type=Path, help="folder for table1/2 .md and .tex (default: the sweep directory)")
+    p.add_argument("--at", type=int, metavar="STEPS",
+                   help="read every run (finished or not) at this budget from its coverage.csv")
     p.set_defaults(fn=cmd_table)
 
     p = sub.add_parser("bench", help="training throughput and its share of the machine's matmul rate")

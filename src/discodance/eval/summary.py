@@ -9,13 +9,25 @@ import numpy as np
 from discodance.train.logger import read_table
 
 
-def coverage_at(run_dir: str | Path, steps: int) -> dict[int, float]:
-    """Each seed's coverage at its last evaluation at or before ``steps`` env steps."""
-    best: dict[int, tuple[int, float]] = {}
+def evaluations_at(run_dir: str | Path, steps: int) -> dict[int, tuple[int, float]]:
+    """Each seed's evaluation for a budget of ``steps`` env steps: {seed: (env steps, coverage)}.
+
+    That is the first evaluation at or after ``steps`` (a run trained for ``steps`` evaluates
+    at the end of the chunk that reaches them), or the seed's last one if it never got there.
+    """
+    by_seed: dict[int, list[tuple[int, float]]] = {}
     for row in read_table(Path(run_dir) / "coverage.csv"):
-        if row["env_steps"] <= steps and row["env_steps"] >= best.get(row["seed"], (-1, 0.0))[0]:
-            best[row["seed"]] = (row["env_steps"], row["coverage"])
-    return {seed: cov for seed, (_, cov) in sorted(best.items())}
+        by_seed.setdefault(row["seed"], []).append((row["env_steps"], row["coverage"]))
+    chosen = {}
+    for seed, evals in sorted(by_seed.items()):
+        evals.sort()
+        chosen[seed] = next((e for e in evals if e[0] >= steps), evals[-1])
+    return chosen
+
+
+def coverage_at(run_dir: str | Path, steps: int) -> dict[int, float]:
+    """Each seed's coverage for a budget of ``steps`` env steps (see ``evaluations_at``)."""
+    return {seed: cov for seed, (_, cov) in evaluations_at(run_dir, steps).items()}
 
 
 def mean_std(values) -> tuple[float, float]:

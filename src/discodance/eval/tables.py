@@ -3,7 +3,8 @@
 
 A cell is the mean +- sample std of the final coverage over every seed of the cell's runs.
 The best mean of a column is bold (ties: all of them). A cell is marked when it has no runs
-(-), when its runs stopped short of the paper's budget (dagger), and with its seed count.
+(-), when its runs stopped short of the paper's budget (dagger, with their env steps), and with
+its seed count. ``collect(..., at=N)`` reads every run at one budget N from its coverage.csv.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from discodance.eval import paper
-from discodance.eval.summary import mean_std
+from discodance.eval.summary import evaluations_at, mean_std
 
 
 @dataclass
@@ -31,18 +32,33 @@ class Cell:
         return mean_std(self.coverage)
 
 
-def collect(sweep_dir: Path) -> dict[tuple[str, str], Cell]:
-    """Every finished run under ``sweep_dir``: {(maze, method[+variant]): Cell}."""
+def collect(sweep_dir: Path, at: int | None = None) -> dict[tuple[str, str], Cell]:
+    """Every run under ``sweep_dir``: {(maze, method[+variant]): Cell}.
+
+    By default a run counts once finished (its eval.json). With ``at``, every run counts at its
+    evaluation for a budget of ``at`` env steps (``summary.evaluations_at``, from coverage.csv),
+    finished or not: one budget for runs trained to different lengths.
+    """
     cells: dict[tuple[str, str], Cell] = {}
-    for summary_path in sorted(Path(sweep_dir).rglob("eval.json")):
-        config = json.loads((summary_path.parent / "config.json").read_text())
-        summary = json.loads(summary_path.read_text())
+    marker = "coverage.csv" if at is not None else "eval.json"
+    for path in sorted(Path(sweep_dir).rglob(marker)):
+        if not (path.parent / "config.json").exists():
+            continue
+        config = json.loads((path.parent / "config.json").read_text())
+        if at is None:
+            summary = json.loads(path.read_text())
+            coverage, steps = summary["coverage"], summary["env_steps"]
+        else:
+            evaluations = list(evaluations_at(path.parent, at).values())
+            if not evaluations:
+                continue
+            steps, coverage = (list(v) for v in zip(*evaluations))
         maze = config["env"].partition("/")[2]
         method = config["method"] + (f"+{config['variant']}" if config.get("variant") else "")
         budget = paper.BUDGET.get(maze, config["steps"])
-        cell = cells.setdefault((maze, method), Cell([], min(summary["env_steps"]), budget))
-        cell.coverage.extend(summary["coverage"])
-        cell.env_steps = min(cell.env_steps, min(summary["env_steps"]))
+        cell = cells.setdefault((maze, method), Cell([], min(steps), budget))
+        cell.coverage.extend(coverage)
+        cell.env_steps = min(cell.env_steps, min(steps))
     return cells
 
 
@@ -69,7 +85,13 @@ def _cell_text(cells, key, best, latex: bool) -> str:
     if key in best:
         text = f"\\textbf{{{text}}}" if latex else f"**{text}**"
     marks = ("$^\\dagger$" if latex else "†") if cell.short else ""
-    return f"{text}{marks} [{len(cell.coverage)}]"
+    budget = f", {_steps(cell.env_steps)}" if cell.short else ""
+    return f"{text}{marks} [{len(cell.coverage)}{budget}]"
+
+
+def _steps(n: int) -> str:
+    """1500000 -> '1.5M', 300000 -> '300k'."""
+    return f"{n / 1e6:g}M" if n >= 1_000_000 else f"{n / 1e3:g}k"
 
 
 def render(cells, rows: dict[str, str], columns: dict[str, str], paper_numbers, latex: bool) -> str:
@@ -94,8 +116,16 @@ def render(cells, rows: dict[str, str], columns: dict[str, str], paper_numbers, 
     return "\n".join(["| " + " | ".join(header) + " |", sep] + ["| " + " | ".join(line) + " |" for line in lines])
 
 
+def note(at: int | None = None) -> str:
+    """The legend under a table."""
+    what = "the final state coverage" if at is None else \
+        f"the state coverage at each seed's first evaluation at or after {at:,} env steps (its last if it stopped earlier)"
+    return NOTE.replace("the final state coverage", what)
+
+
 NOTE = ("Mean ± sample std of the final state coverage (%) over seeds; [n] seeds; bold: best mean of the "
-        "column; † fewer env steps than the paper's budget (2M on the 5x5 mazes, 5M on Bottleneck); – no runs. "
+        "column; † fewer env steps than the paper's budget (2M on the 5x5 mazes, 5M on Bottleneck), the "
+        "cell's env steps per seed given after its seed count; – no runs. "
         "The paper reports 10 seeds.")
 
 
