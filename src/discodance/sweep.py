@@ -116,6 +116,14 @@ def log_path(spec: RunSpec, sweep_dir: Path) -> Path:
 
 # ---------------------------------------------------------------------------------- backends
 
+def _child_env() -> dict:
+    """The environment of a run's process: several runs may share one GPU, so none may take
+    JAX's default 75% of its memory up front (a setting the user made is kept)."""
+    env = dict(os.environ)
+    env.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")
+    return env
+
+
 class LocalBackend:
     """Up to ``workers`` runs at once as local processes, each pinned to its own core."""
 
@@ -135,7 +143,8 @@ class LocalBackend:
                 spec, state, sweep_dir = pending.pop(0)
                 cpu = None if self.cores is None else self.cores[slot % len(self.cores)]
                 log = open(log_path(spec, sweep_dir), "a")
-                proc = subprocess.Popen(command(spec, sweep_dir, state, cpu), stdout=log, stderr=subprocess.STDOUT)
+                proc = subprocess.Popen(command(spec, sweep_dir, state, cpu), stdout=log, stderr=subprocess.STDOUT,
+                                        env=_child_env())
                 running[proc] = (spec, slot, log)
                 on_event("start", spec, state)
             time.sleep(0.5)
