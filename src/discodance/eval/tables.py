@@ -123,7 +123,7 @@ def note(at: int | None = None) -> str:
     return NOTE.replace("the final state coverage", what)
 
 
-NOTE = ("Mean ± sample std of the final state coverage (%) over seeds; [n] seeds; bold: best mean of the "
+NOTE = ("Mean ± sample std over seeds of the final state coverage (%); [n] seeds; bold: best mean of the "
         "column; † fewer env steps than the paper's budget (2M on the 5x5 mazes, 5M on Bottleneck), the "
         "cell's env steps per seed given after its seed count; – no runs. "
         "The paper reports 10 seeds.")
