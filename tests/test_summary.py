@@ -2,10 +2,14 @@
 
 import pytest
 
-from discodance.eval.summary import coverage_at, mean_std
+from discodance.eval.summary import evaluations_at, mean_std
 
 
-def test_coverage_at_a_budget(tmp_path):
+def coverage_at(run_dir, steps):
+    return {seed: cov for seed, (_, cov) in evaluations_at(run_dir, steps).items()}
+
+
+def test_evaluations_at_a_budget(tmp_path):
     (tmp_path / "coverage.csv").write_text(
         "chunk,seed,env_steps,coverage,buckets,reachable\n"
         "1,0,100000,40.0,40,100\n1,1,100000,42.0,42,100\n"
@@ -14,6 +18,7 @@ def test_coverage_at_a_budget(tmp_path):
     assert coverage_at(tmp_path, 150_000) == {0: 50.0, 1: 55.0}  # the evaluation that ends such a run
     assert coverage_at(tmp_path, 200_000) == {0: 50.0, 1: 55.0}
     assert coverage_at(tmp_path, 10**9) == {0: 50.0, 1: 55.0}    # never got there: the last one
+    assert evaluations_at(tmp_path, 200_000) == {0: (200_000, 50.0), 1: (201_500, 55.0)}
 
 
 def test_mean_and_sample_std():

@@ -25,11 +25,6 @@ def evaluations_at(run_dir: str | Path, steps: int) -> dict[int, tuple[int, floa
     return chosen
 
 
-def coverage_at(run_dir: str | Path, steps: int) -> dict[int, float]:
-    """Each seed's coverage for a budget of ``steps`` env steps (see ``evaluations_at``)."""
-    return {seed: cov for seed, (_, cov) in evaluations_at(run_dir, steps).items()}
-
-
 def mean_std(values) -> tuple[float, float]:
     """Mean and sample standard deviation (ddof 1; 0 for a single value)."""
     v = np.asarray(list(values), float)
