@@ -140,3 +140,8 @@ def test_table_at_one_budget_from_coverage_csv(tmp_path):
     assert "**48.0 ± 2.8**† [2, 200k]" in md and "30.0 ± 0.0† [1, 100k]" in md
     assert "200,000 env steps" in tables.note(200_000)
     assert tables.collect(tmp_path) == {}  # no eval.json: no finished runs
+
+
+def test_table_step_labels_have_three_significant_figures():
+    assert [tables._steps(n) for n in (5_000_000, 1_500_000, 500_000, 213_500, 200_010, 104_220)] == \
+        ["5M", "1.5M", "500k", "214k", "200k", "104k"]

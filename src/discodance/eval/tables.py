@@ -90,8 +90,9 @@ def _cell_text(cells, key, best, latex: bool) -> str:
 
 
 def _steps(n: int) -> str:
-    """1500000 -> '1.5M', 300000 -> '300k'."""
-    return f"{n / 1e6:g}M" if n >= 1_000_000 else f"{n / 1e3:g}k"
+    """Three significant figures: 1500000 -> '1.5M', 300000 -> '300k', 213500 -> '214k'
+    (a DISCO-DANCE run's random-walk steps make its counts uneven)."""
+    return f"{n / 1e6:.3g}M" if n >= 1_000_000 else f"{n / 1e3:.3g}k"
 
 
 def render(cells, rows: dict[str, str], columns: dict[str, str], paper_numbers, latex: bool) -> str:
