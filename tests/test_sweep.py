@@ -40,6 +40,18 @@ def test_run_state(tmp_path):
     assert sweep.run_state(run) == "resume"  # one seed short of its budget
     (run / "eval.json").write_text(json.dumps({"env_steps": [1000, 1000]}))
     assert sweep.run_state(run) == "done"
+    assert sweep.run_state(run, steps=1000) == "done"
+    assert sweep.run_state(run, steps=5000) == "resume"  # a higher budget continues the finished run
+    (run / "checkpoint.npz").unlink()
+    with pytest.raises(ConfigError, match="no checkpoint to continue from"):
+        sweep.run_state(run, steps=5000)  # never restarted from scratch over finished results
+    assert (run / "eval.json").exists()
+
+
+def test_run_spec_budget_is_the_preset_unless_given():
+    given, preset = sweep.expand(["diayn"], ["maze/y"], seeds=1, steps=300)[0], sweep.expand(["diayn"], ["maze/y"], 1)[0]
+    assert given.budget() == 300 and preset.budget() == 2_000_000
+    assert sweep.expand(["diayn"], ["maze/bottleneck"], 1, settings=["steps=70"])[0].budget() == 70
 
 
 @pytest.mark.slow
@@ -61,6 +73,13 @@ def test_local_sweep_skips_resumes_extends_and_reports_failures(tmp_path, capsys
     assert (out / "maze-y/diayn/seeds-0-0/eval.json").exists()
     assert (out / "maze-bottleneck/diayn/seeds-0-0/eval.json").stat().st_mtime == stamp
     assert (out / "maze-y/diayn/seeds-1-1/eval.json").exists()
+    # a higher --steps continues the finished runs from their checkpoints
+    longer = ["2000" if arg == "1000" else arg for arg in base]
+    assert main(longer + ["--seeds", "1"]) == 0
+    assert "2 of 2 runs complete (0 already were)" in capsys.readouterr().out
+    for run in ("maze-y/diayn/seeds-0-0", "maze-bottleneck/diayn/seeds-0-0"):
+        assert json.loads((out / run / "eval.json").read_text())["env_steps"][0] >= 2000
+        assert json.loads((out / run / "config.json").read_text())["steps"] == 2000
     # a run that fails is reported with its log; the others still run
     bad = ["sweep", "--methods", "diayn,smm", "--envs", "maze/y", "--steps", "1000", "--seeds", "1",
            "--out", str(tmp_path / "bad"), "--no-progress", "--set", "update_every=1000"]

@@ -4,7 +4,8 @@ A sweep is a directory: ``sweep.json`` records what was asked for, and every run
 ``<env>/<method>/seeds-<first>-<last>/``, an ordinary run directory (docs/runs.md). Seeds
 are vmapped inside a run (``--seeds-per-run`` of them); running a sweep again skips the runs
 that are complete, resumes the interrupted ones from their checkpoints, and starts the
-rest, so raising ``--seeds`` later adds runs for the new seeds only.
+rest, so raising ``--seeds`` later adds runs for the new seeds only, and raising ``--steps``
+continues the finished runs from their checkpoints to the new budget.
 
 Backends: ``local`` runs one process per core, each pinned to its core (the fastest layout on
 a CPU); ``ray`` sends each run as a task to a Ray cluster (``--address``) or to a local Ray
@@ -24,7 +25,7 @@ import time
 from pathlib import Path
 
 from discodance.errors import ConfigError
-from discodance.presets import split_method, variant_settings
+from discodance.presets import resolve, split_method, variant_settings
 from discodance.train.config import apply_overrides
 
 SWEEP_FILE = "sweep.json"
@@ -45,6 +46,12 @@ class RunSpec:
     def relpath(self) -> Path:
         env = self.env.replace("/", "-").replace(".", "_")
         return Path(env) / self.method / f"seeds-{self.first_seed}-{self.first_seed + self.seeds - 1}"
+
+    def budget(self) -> int:
+        """Env steps per seed asked of this run: ``steps``, else the preset's (or a --set steps=)."""
+        if self.steps is not None:
+            return self.steps
+        return resolve(self.env, self.method, apply_overrides({}, list(self.settings))).steps
 
     def train_args(self, run_dir: Path) -> list[str]:
         args = ["train", "--env", self.env, "--method", self.method, "--seeds", str(self.seeds),
@@ -76,18 +83,23 @@ def expand(methods: list[str], envs: list[str], seeds: int, seeds_per_run: int |
     return specs
 
 
-def run_state(run_dir: Path) -> str:
-    """'done' (eval.json written at the run's budget), 'resume' (a checkpoint to continue
-    from) or 'new'."""
+def run_state(run_dir: Path, steps: int | None = None) -> str:
+    """'done' (eval.json written at the budget: ``steps`` if given, else the run's own),
+    'resume' (a checkpoint to continue from, also to raise a finished run's budget) or 'new'."""
     run_dir = Path(run_dir)
     summary, config = run_dir / "eval.json", run_dir / "config.json"
+    has_checkpoint = (run_dir / "checkpoint.npz").exists() or (run_dir / "checkpoint.prev.npz").exists()
     if summary.exists() and config.exists():
-        budget = json.loads(config.read_text())["steps"]
-        if min(json.loads(summary.read_text())["env_steps"]) >= budget:
+        own_budget = json.loads(config.read_text())["steps"]
+        reached = min(json.loads(summary.read_text())["env_steps"])
+        wanted = own_budget if steps is None else steps
+        if reached >= wanted:
             return "done"
-    if (run_dir / "checkpoint.npz").exists() or (run_dir / "checkpoint.prev.npz").exists():
-        return "resume"
-    return "new"
+        if reached >= own_budget and not has_checkpoint:
+            raise ConfigError(f"{run_dir} finished its {own_budget:,} steps but has no checkpoint to continue "
+                              f"from, so it cannot be extended to {wanted:,}; run it with a new --out, or "
+                              f"leave --steps at {own_budget:,}")
+    return "resume" if has_checkpoint else "new"
 
 
 def command(spec: RunSpec, sweep_dir: Path, state: str, cpu: int | None = None) -> list[str]:
@@ -95,15 +107,14 @@ def command(spec: RunSpec, sweep_dir: Path, state: str, cpu: int | None = None) 
     run_dir = Path(sweep_dir) / spec.relpath
     base = [sys.executable, "-m", "discodance.cli"] + (["--cpus", str(cpu)] if cpu is not None else [])
     if state == "resume":
-        return base + ["train", "--resume", str(run_dir), "--no-progress"] + \
-            (["--steps", str(spec.steps)] if spec.steps is not None else [])
+        return base + ["train", "--resume", str(run_dir), "--no-progress", "--steps", str(spec.budget())]
     return base + spec.train_args(run_dir)
 
 
 def _prepare(spec: RunSpec, sweep_dir: Path) -> str:
     """The run's state; a directory left without checkpoint by a crash is cleared to start anew."""
     run_dir = Path(sweep_dir) / spec.relpath
-    state = run_state(run_dir)
+    state = run_state(run_dir, spec.budget())
     if state == "new" and run_dir.exists():
         shutil.rmtree(run_dir)
     run_dir.parent.mkdir(parents=True, exist_ok=True)
