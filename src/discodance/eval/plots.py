@@ -95,7 +95,8 @@ def coverage_curve(rows: list[dict], path: Path, label: str = "", ax=None, color
     if own:
         fig, ax = plt.subplots(figsize=(5, 3.4))
     n_seeds = max(len(c) for c in cov)
-    line, = ax.plot(steps, mean, color=color, label=f"{label} ({n_seeds} seeds)" if label else f"{n_seeds} seeds")
+    # markers at the evaluations: a curve of a single evaluation is still seen
+    line, = ax.plot(steps, mean, color=color, marker="o", ms=3, label=f"{label} ({n_seeds} seeds)" if label else f"{n_seeds} seeds")
     ax.fill_between(steps, mean - std, mean + std, color=line.get_color(), alpha=0.2, lw=0)
     ax.set_xlabel("environment steps")
     ax.set_ylabel("state coverage (%)")
