@@ -109,16 +109,17 @@ def test_ray_backend_on_a_local_instance(tmp_path):
 
 
 # ---- the tables' maths ------------------------------------------------------------------
-def fake_run(root, env, method, variant, coverage, steps):
+def fake_run(root, env, method, variant, coverage, steps, first_seed=0):
     run = root / env.replace("/", "-") / (method + (f"+{variant}" if variant else "")) / f"seeds-{len(list(root.rglob('*')))}"
     run.mkdir(parents=True)
     (run / "config.json").write_text(json.dumps({"env": env, "method": method, "variant": variant, "steps": steps}))
-    (run / "eval.json").write_text(json.dumps({"coverage": coverage, "env_steps": [steps] * len(coverage)}))
+    seeds = list(range(first_seed, first_seed + len(coverage)))
+    (run / "eval.json").write_text(json.dumps({"seeds": seeds, "coverage": coverage, "env_steps": [steps] * len(coverage)}))
 
 
 def test_table_cells_means_bold_and_marks(tmp_path):
     fake_run(tmp_path, "maze/bottleneck", "disco-dance", "", [90.0, 80.0], 5_000_000)
-    fake_run(tmp_path, "maze/bottleneck", "disco-dance", "", [70.0], 5_000_000)     # a second seed group
+    fake_run(tmp_path, "maze/bottleneck", "disco-dance", "", [70.0], 5_000_000, first_seed=2)  # a second seed group
     fake_run(tmp_path, "maze/bottleneck", "diayn", "", [50.0, 54.0, 52.0], 1_000_000)  # a smaller budget
     fake_run(tmp_path, "maze/bottleneck", "disco-dance", "no-random-walk", [60.0, 62.0], 5_000_000)
     fake_run(tmp_path, "maze/y", "smm", "", [80.0, 80.0], 2_000_000)
@@ -159,6 +160,16 @@ def test_table_at_one_budget_from_coverage_csv(tmp_path):
     assert "**48.0 ± 2.8**† [2, 200k]" in md and "30.0 ± 0.0† [1, 100k]" in md
     assert "200,000 env steps" in tables.note(200_000)
     assert tables.collect(tmp_path) == {}  # no eval.json: no finished runs
+
+
+def test_table_counts_a_seed_found_twice_once_at_its_longest_run(tmp_path):
+    """The same seeds trained again in a new --out (e.g. a longer run) are one seed each, not two."""
+    fake_run(tmp_path / "old", "maze/y", "diayn", "", [60.0, 62.0], 600_000)
+    fake_run(tmp_path / "new", "maze/y", "diayn", "", [70.0, 72.0], 2_000_000)
+    fake_run(tmp_path / "new", "maze/y", "diayn", "", [50.0], 600_000, first_seed=2)
+    cell = tables.collect(tmp_path)[("y", "diayn")]
+    assert cell.by_seed == {0: (2_000_000, 70.0), 1: (2_000_000, 72.0), 2: (600_000, 50.0)}
+    assert cell.env_steps == 600_000 and cell.stats == pytest.approx((64.0, 12.166), abs=1e-3)
 
 
 def test_table_step_labels_have_three_significant_figures():

@@ -19,9 +19,23 @@ from discodance.eval.summary import evaluations_at, mean_std
 
 @dataclass
 class Cell:
-    coverage: list[float]
-    env_steps: int      # the fewest env steps any of its seeds trained
+    by_seed: dict[int, tuple[int, float]]  # {seed: (env steps, coverage)}
     budget: int         # the paper's budget for the cell
+
+    @property
+    def coverage(self) -> list[float]:
+        return [coverage for _, coverage in self.by_seed.values()]
+
+    @property
+    def env_steps(self) -> int:
+        """The fewest env steps any of its seeds trained."""
+        return min(steps for steps, _ in self.by_seed.values())
+
+    def add(self, seed: int, steps: int, coverage: float) -> None:
+        """Count a seed once: a seed found in two run directories (a run continued in a new
+        ``--out``, say) keeps its longest-trained evaluation."""
+        if seed not in self.by_seed or steps > self.by_seed[seed][0]:
+            self.by_seed[seed] = (steps, coverage)
 
     @property
     def short(self) -> bool:
@@ -47,18 +61,17 @@ def collect(sweep_dir: Path, at: int | None = None) -> dict[tuple[str, str], Cel
         config = json.loads((path.parent / "config.json").read_text())
         if at is None:
             summary = json.loads(path.read_text())
-            coverage, steps = summary["coverage"], summary["env_steps"]
+            seeds = summary.get("seeds") or range(config.get("seed", 0), config.get("seed", 0) + len(summary["coverage"]))
+            evaluations = dict(zip(seeds, zip(summary["env_steps"], summary["coverage"])))
         else:
-            evaluations = list(evaluations_at(path.parent, at).values())
-            if not evaluations:
-                continue
-            steps, coverage = (list(v) for v in zip(*evaluations))
+            evaluations = evaluations_at(path.parent, at)
+        if not evaluations:
+            continue
         maze = config["env"].partition("/")[2]
         method = config["method"] + (f"+{config['variant']}" if config.get("variant") else "")
-        budget = paper.BUDGET.get(maze, config["steps"])
-        cell = cells.setdefault((maze, method), Cell([], min(steps), budget))
-        cell.coverage.extend(coverage)
-        cell.env_steps = min(cell.env_steps, min(steps))
+        cell = cells.setdefault((maze, method), Cell({}, paper.BUDGET.get(maze, config["steps"])))
+        for seed, (steps, coverage) in evaluations.items():
+            cell.add(seed, steps, coverage)
     return cells
 
 
