@@ -52,6 +52,35 @@ def test_train_eval_plot(tmp_path, tiny, capsys):
     assert json.loads((run / "config.json").read_text())["steps"] == 7000
 
 
+def test_figures_come_from_the_stored_rollouts_once_the_checkpoint_is_gone(tmp_path, tiny, capsys):
+    from discodance.train.trainer import evaluate, load_state, open_run
+
+    run = tmp_path / "run"
+    assert main(["train", "--env", "maze/bottleneck", "--steps", "3000", "--out", str(run), "--no-progress",
+                 *settings(tiny, seeds=2)]) == 0
+    opened = open_run(run)
+    state, meta = load_state(opened)
+    fresh = evaluate(opened, state, meta["chunk"])  # the final evaluation, repeated from the checkpoint
+    with np.load(run / "rollouts.npz") as stored:
+        assert stored["positions"].shape == fresh["positions"].shape
+        np.testing.assert_allclose(stored["positions"], fresh["positions"], atol=0.02, rtol=1e-3)
+        np.testing.assert_array_equal(stored["active"], fresh["active"])
+        np.testing.assert_allclose(stored["coverage"], json.loads((run / "eval.json").read_text())["coverage"],
+                                   atol=1e-3)
+        assert stored["guides"].shape == (2,)
+    for path in run.glob("checkpoint*.npz"):
+        path.unlink()
+    (run / "skills.png").unlink()
+    assert main(["plot", str(run)]) == 0
+    assert (run / "skills.png").stat().st_size > 10_000
+    (run / "rollouts.npz").write_bytes(b"not a zip")
+    assert main(["plot", str(run)]) == 2
+    assert "rollouts.npz is unreadable" in capsys.readouterr().err
+    (run / "rollouts.npz").unlink()
+    assert main(["plot", str(run)]) == 2
+    assert "neither rollouts.npz nor a checkpoint" in capsys.readouterr().err
+
+
 def test_user_drawn_maze(tmp_path, tiny):
     maze = tmp_path / "corridor.txt"
     maze.write_text("#########\n#S......#\n#.#####.#\n#.......#\n#########\n")

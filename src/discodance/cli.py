@@ -8,7 +8,7 @@ import sys
 import time
 from pathlib import Path
 
-from discodance.errors import DiscoDanceError
+from discodance.errors import CheckpointError, DiscoDanceError
 
 _TRAIN_DEFAULTS = {"env": "maze/bottleneck", "method": "disco-dance"}
 
@@ -65,8 +65,8 @@ def cmd_train(args) -> int:
         print("this run already reached its budget", file=sys.stderr)
     summary = trainer.train(progress=not args.no_progress)
     _print_summary(summary)
-    from discodance.train.trainer import write_figures
-    figures = write_figures(trainer.run, trainer.state, trainer.last_result, trainer.run.dir)
+    from discodance.train.trainer import load_rollouts, write_figures
+    figures = write_figures(trainer.run, load_rollouts(trainer.run), trainer.run.dir)
     print(f"wrote {trainer.run.dir / 'eval.json'}, " + ", ".join(str(f) for f in figures))
     return 0
 
@@ -91,7 +91,7 @@ def cmd_eval(args) -> int:
         run.cfg = run.cfg.replace(**changes)
         run.engine = make_engine(run.cfg, run.env)
     state, meta = load_state(run)
-    summary = write_eval(run, evaluate(run, state, meta["chunk"]), state.env_steps)
+    summary = write_eval(run, state, evaluate(run, state, meta["chunk"]))
     _print_summary(summary)
     print(f"wrote {run.dir / 'eval.json'}")
     return 0
@@ -100,7 +100,7 @@ def cmd_eval(args) -> int:
 def cmd_plot(args) -> int:
     from discodance.eval import plots
     from discodance.train.logger import read_table
-    from discodance.train.trainer import evaluate, load_state, open_run, write_figures
+    from discodance.train.trainer import load_rollouts, open_run, write_figures
 
     if len(args.run_dirs) == 1 and (args.run_dirs[0] / "sweep.json").exists():
         for path in plot_sweep(args.run_dirs[0], Path(args.out or args.run_dirs[0])):
@@ -110,9 +110,8 @@ def cmd_plot(args) -> int:
     if len(runs) > 1 and not args.out:
         raise DiscoDanceError("comparing several runs needs --out FOLDER for the joint coverage curve")
     for run in runs:
-        state, meta = load_state(run)
         out = Path(args.out or run.dir) if len(runs) == 1 else run.dir
-        for path in write_figures(run, state, evaluate(run, state, meta["chunk"]), out):
+        for path in write_figures(run, load_rollouts(run), out):
             print(f"wrote {path}")
     if len(runs) > 1:
         names = [r.cfg.method + (f"+{r.cfg.variant}" if r.cfg.variant else "") for r in runs]
@@ -127,13 +126,11 @@ def cmd_plot(args) -> int:
 def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
     """Per maze, every method's coverage curve on one axis; and the paper's Figure 4: each
     method's skills on Bottleneck side by side (its first seed)."""
-    import numpy as np
-
     from discodance.eval import plots
     from discodance.eval.paper import NAMES
     from discodance.sweep import sweep_runs
     from discodance.train.logger import read_table
-    from discodance.train.trainer import evaluate, load_state, open_run
+    from discodance.train.trainer import load_rollouts, open_run
 
     out.mkdir(parents=True, exist_ok=True)
     by_env: dict[str, dict[str, list]] = {}
@@ -150,13 +147,15 @@ def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
     for run in sweep_runs(sweep_dir):
         if run["env"] == "maze/bottleneck" and run["first_seed"] == 0 and (sweep_dir / run["path"] / "eval.json").exists():
             opened = open_run(sweep_dir / run["path"])
-            state, meta = load_state(opened)
-            result = evaluate(opened, state, meta["chunk"])
-            guide = int(np.where(np.asarray(state.skills.has_guide)[0], np.asarray(state.skills.guide)[0], -1))
+            try:
+                rollouts = load_rollouts(opened)
+            except CheckpointError as err:
+                print(f"left out of Figure 4: {err}", file=sys.stderr)
+                continue
             label = NAMES.get(run["method"].split("+")[0], run["method"]) + \
                 (f" ({run['method'].split('+')[1]})" if "+" in run["method"] else "")
-            panels.append((opened.env, result["positions"][0], result["active"][0], guide,
-                           f"{label}: {result['coverage'][0]:.1f}%"))
+            panels.append((opened.env, rollouts["positions"][0], rollouts["active"][0], int(rollouts["guides"][0]),
+                           f"{label}: {rollouts['coverage'][0]:.1f}%"))
     if panels:
         written.append(plots.panels_figure(panels, out / "figure4-bottleneck-skills.png",
                                            "skills of every method on Bottleneck (first seed; guide in bold red)"))

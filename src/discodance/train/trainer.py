@@ -29,6 +29,7 @@ from discodance.train.engine import Engine, make_engine
 from discodance.train.logger import RunLog
 
 CONFIG = "config.json"
+ROLLOUTS = "rollouts.npz"
 # fold_in tags that separate the random streams of a seed
 _INIT, _GROW, _EVAL = 0, 1, 2
 
@@ -220,16 +221,17 @@ class Trainer:
         self.last_checkpoint_steps = steps
 
     def final_evaluation(self) -> dict:
-        self.last_result = evaluate(self.run, self.state, self.chunk)
-        return write_eval(self.run, self.last_result, self.env_steps)
+        return write_eval(self.run, self.state, evaluate(self.run, self.state, self.chunk))
 
 
-def write_eval(run: Run, result: dict, env_steps) -> dict:
-    """Write ``eval.json`` (coverage per seed, mean and std) and return it."""
+def write_eval(run: Run, state, result: dict) -> dict:
+    """Write ``eval.json`` (coverage per seed, mean and std) and the rollouts behind it
+    (``rollouts.npz``, for figures without the checkpoint); return the summary."""
+    save_rollouts(run, skill_rollouts(run, state, result))
     cov = np.asarray(result["coverage"], float)
     summary = {
         "env": run.cfg.env, "method": run.cfg.method,
-        "seeds": run.seeds, "env_steps": [int(s) for s in env_steps],
+        "seeds": run.seeds, "env_steps": [int(s) for s in np.asarray(state.env_steps)],
         "coverage": [round(float(c), 4) for c in cov], "buckets": [int(b) for b in result["buckets"]],
         "reachable_buckets": int(result["reachable"]),
         "mean": round(float(cov.mean()), 4), "std": round(float(cov.std(ddof=1)) if len(cov) > 1 else 0.0, 4),
@@ -240,24 +242,57 @@ def write_eval(run: Run, result: dict, env_steps) -> dict:
     return summary
 
 
-def write_figures(run: Run, state, result: dict, out: Path) -> list[Path]:
+def skill_rollouts(run: Run, state, result: dict) -> dict:
+    """What a skills figure draws: every slot's evaluation rollouts, which slots are skills,
+    each seed's guide (-1: none; UPSIDE draws its tree instead), coverage and env steps."""
+    guides = np.where(np.asarray(state.skills.has_guide), np.asarray(state.skills.guide), -1)
+    if run.cfg.method == "upside":
+        guides = np.full_like(guides, -1)
+    return {"positions": np.asarray(result["positions"]), "active": np.asarray(result["active"]), "guides": guides,
+            "coverage": np.asarray(result["coverage"], float), "env_steps": np.asarray(state.env_steps)}
+
+
+def save_rollouts(run: Run, rollouts: dict) -> None:
+    # float16 positions halve the file; they are drawn, never measured (coverage is in eval.json)
+    np.savez_compressed(run.dir / ROLLOUTS, **{**rollouts, "positions": rollouts["positions"].astype(np.float16)})
+
+
+def load_rollouts(run: Run) -> dict:
+    """The rollouts of the run's last evaluation: from ``rollouts.npz``, or, for a run
+    evaluated before that file existed, evaluated afresh from its checkpoint."""
+    path = run.dir / ROLLOUTS
+    if path.exists():
+        try:
+            with np.load(path) as data:
+                rollouts = {k: data[k] for k in data.files}
+            rollouts["positions"] = rollouts["positions"].astype(np.float32)
+            return rollouts
+        except (OSError, ValueError, KeyError) as err:
+            raise CheckpointError(f"{path} is unreadable ({err}); delete it and run `discodance eval "
+                                  f"{run.dir}` to write it again from the checkpoint") from None
+    if ckpt.find(run.dir) is None:
+        raise CheckpointError(f"{run.dir} has neither {ROLLOUTS} nor a checkpoint, so its skills cannot be "
+                              f"drawn; `discodance eval {run.dir}` where its checkpoint is writes {ROLLOUTS}")
+    state, meta = load_state(run)
+    return skill_rollouts(run, state, evaluate(run, state, meta["chunk"]))
+
+
+def write_figures(run: Run, rollouts: dict, out: Path) -> list[Path]:
     """The paper-style skills figure and the coverage curve of a run, as PNG files in ``out``."""
     from discodance.eval import plots
     from discodance.train.logger import read_table
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    guides = np.where(np.asarray(state.skills.has_guide), np.asarray(state.skills.guide), -1)
     titles = [f"seed {s}: {c:.1f}% coverage, {int(a.sum())} skills"
-              for s, c, a in zip(run.seeds, result["coverage"], result["active"])]
-    steps = int(np.asarray(state.env_steps).max())
+              for s, c, a in zip(run.seeds, rollouts["coverage"], rollouts["active"])]
+    steps = int(rollouts["env_steps"].max())
     what = "(guide skill in bold red)" if run.cfg.guide else ""
     tree = {}
-    if state.tree is not None:  # UPSIDE: each node's own part, its directed part's end dotted
+    if run.cfg.method == "upside":  # each node's own part, its directed part's end dotted
         tree = {"start": run.engine.max_depth * run.engine.directed, "node_ends": run.engine.directed}
-        guides = np.full_like(guides, -1)
         what = "(each node's own part; dots end its directed part)"
-    written = [plots.skills_figure(run.env, result["positions"], result["active"], guides, titles,
+    written = [plots.skills_figure(run.env, rollouts["positions"], rollouts["active"], rollouts["guides"], titles,
                                    out / "skills.png", suptitle=f"{run.cfg.method} on {run.cfg.env} after "
                                    f"{steps:,} env steps {what}", **tree)]
     curve = plots.coverage_curve(read_table(run.dir / "coverage.csv"), out / "coverage.png", label=run.cfg.method)
