@@ -91,7 +91,8 @@ def test_local_sweep_skips_resumes_extends_and_reports_failures(tmp_path, capsys
     assert main(["table", str(out)]) == 0
     assert "DIAYN" in (out / "table1.md").read_text() and "\\toprule" in (out / "table2.tex").read_text()
     assert main(["plot", str(out)]) == 0
-    assert (out / "coverage-maze-y.png").exists() and (out / "figure4-bottleneck-skills.png").exists()
+    assert (out / "coverage-maze-y.png").exists() and (out / "skills-maze-bottleneck.png").exists()
+    assert (out / "skills-maze-y.png").exists()
 
 
 @pytest.mark.slow

@@ -124,42 +124,49 @@ def cmd_plot(args) -> int:
 
 
 def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
-    """Per maze, every method's coverage curve on one axis; and the paper's Figure 4: each
-    method's skills on Bottleneck side by side (its first seed)."""
+    """Per maze, every method's coverage curve on one axis, and every method's skills side by
+    side (its first seed): on Bottleneck, the paper's Figure 4."""
     from discodance.eval import plots
-    from discodance.eval.paper import NAMES
     from discodance.sweep import sweep_runs
     from discodance.train.logger import read_table
-    from discodance.train.trainer import load_rollouts, open_run
 
     out.mkdir(parents=True, exist_ok=True)
-    by_env: dict[str, dict[str, list]] = {}
-    for run in sweep_runs(sweep_dir):
-        rows = read_table(sweep_dir / run["path"] / "coverage.csv")
-        curve = by_env.setdefault(run["env"], {}).setdefault(run["method"], [])
-        curve.extend({**r, "chunk": r["chunk"]} for r in rows)
+    runs = sweep_runs(sweep_dir)
     written = []
-    for env, curves in by_env.items():
+    for env in dict.fromkeys(run["env"] for run in runs):
         name = env.replace("/", "-").replace(".", "_")
+        here = [run for run in runs if run["env"] == env]
+        curves: dict[str, list] = {}
+        for run in here:
+            curves.setdefault(run["method"], []).extend(read_table(sweep_dir / run["path"] / "coverage.csv"))
         written.append(plots.compare_coverage(curves, out / f"coverage-{name}.png",
                                               title=f"state coverage on {env} (mean ± std over seeds)"))
-    panels = []
-    for run in sweep_runs(sweep_dir):
-        if run["env"] == "maze/bottleneck" and run["first_seed"] == 0 and (sweep_dir / run["path"] / "eval.json").exists():
-            opened = open_run(sweep_dir / run["path"])
-            try:
-                rollouts = load_rollouts(opened)
-            except CheckpointError as err:
-                print(f"left out of Figure 4: {err}", file=sys.stderr)
-                continue
-            label = NAMES.get(run["method"].split("+")[0], run["method"]) + \
-                (f" ({run['method'].split('+')[1]})" if "+" in run["method"] else "")
-            panels.append((opened.env, rollouts["positions"][0], rollouts["active"][0], int(rollouts["guides"][0]),
-                           f"{label}: {rollouts['coverage'][0]:.1f}%"))
-    if panels:
-        written.append(plots.panels_figure(panels, out / "figure4-bottleneck-skills.png",
-                                           "skills of every method on Bottleneck (first seed; guide in bold red)"))
+        panels = [p for p in (_skills_panel(sweep_dir / run["path"], run["method"])
+                              for run in here if run["first_seed"] == 0) if p]
+        if panels:
+            written.append(plots.panels_figure(panels, out / f"skills-{name}.png",
+                                               f"skills of every method on {env} (first seed; guide in bold red)"))
     return written
+
+
+def _skills_panel(run_dir: Path, method: str):
+    """(env, positions, active, guide, title) of a run's first seed, or None (and why) if it
+    has not been evaluated or cannot be drawn."""
+    from discodance.eval.paper import NAMES
+    from discodance.train.trainer import load_rollouts, open_run
+
+    if not (run_dir / "eval.json").exists():
+        return None
+    opened = open_run(run_dir)
+    try:
+        rollouts = load_rollouts(opened)
+    except CheckpointError as err:
+        print(f"left out of the skills figure: {err}", file=sys.stderr)
+        return None
+    base, _, variant = method.partition("+")
+    label = NAMES.get(base, method) + (f" ({variant})" if variant else "")
+    return (opened.env, rollouts["positions"][0], rollouts["active"][0], int(rollouts["guides"][0]),
+            f"{label}: {rollouts['coverage'][0]:.1f}%")
 
 
 def cmd_sweep(args) -> int:
