@@ -73,9 +73,11 @@ def test_figures_come_from_the_stored_rollouts_once_the_checkpoint_is_gone(tmp_p
     (run / "skills.png").unlink()
     assert main(["plot", str(run)]) == 0
     assert (run / "skills.png").stat().st_size > 10_000
-    (run / "rollouts.npz").write_bytes(b"not a zip")
-    assert main(["plot", str(run)]) == 2
-    assert "rollouts.npz is unreadable" in capsys.readouterr().err
+    whole = (run / "rollouts.npz").read_bytes()
+    for corrupt in (b"not a zip", whole[: len(whole) // 2]):  # garbage, and a file cut short
+        (run / "rollouts.npz").write_bytes(corrupt)
+        assert main(["plot", str(run)]) == 2
+        assert "rollouts.npz is unreadable" in capsys.readouterr().err
     (run / "rollouts.npz").unlink()
     assert main(["plot", str(run)]) == 2
     assert "neither rollouts.npz nor a checkpoint" in capsys.readouterr().err

@@ -2,7 +2,11 @@
 
 import pytest
 
-from discodance.eval.summary import evaluations_at, mean_std
+from discodance.eval.summary import at_budget, evaluations, mean_std
+
+
+def evaluations_at(run_dir, steps):
+    return {seed: at_budget(evals, steps) for seed, evals in evaluations(run_dir).items()}
 
 
 def coverage_at(run_dir, steps):

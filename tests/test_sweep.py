@@ -173,6 +173,20 @@ def test_table_counts_a_seed_found_twice_once_at_its_longest_run(tmp_path):
     assert cell.env_steps == 600_000 and cell.stats == pytest.approx((64.0, 12.166), abs=1e-3)
 
 
+def test_table_at_a_budget_reads_a_seed_twice_trained_from_its_furthest_run(tmp_path):
+    """Read at 500k, seed 0 of a 600k run (evaluated at 501k) and of a 2M run (at 500.4k) is
+    the 2M run's, as at every other budget: not whichever evaluation lies a few steps later."""
+    for name, rows in (("short", [(501_000, 60.0), (601_000, 61.0)]),
+                       ("long", [(500_400, 80.0), (1_000_800, 90.0), (2_000_010, 95.0)])):
+        run = tmp_path / name / "maze-y/diayn/seeds-0-0"
+        run.mkdir(parents=True)
+        (run / "config.json").write_text(json.dumps({"env": "maze/y", "method": "diayn", "steps": rows[-1][0]}))
+        (run / "coverage.csv").write_text("chunk,seed,env_steps,coverage,buckets,reachable\n" + "".join(
+            f"{i},0,{steps},{cov},0,68\n" for i, (steps, cov) in enumerate(rows)))
+    assert tables.collect(tmp_path, at=500_000)[("y", "diayn")].by_seed == {0: (500_400, 80.0)}
+    assert tables.collect(tmp_path, at=600_000)[("y", "diayn")].by_seed == {0: (1_000_800, 90.0)}
+
+
 def test_table_step_labels_have_three_significant_figures():
     assert [tables._steps(n) for n in (5_000_000, 1_500_000, 500_000, 213_500, 200_010, 104_220)] == \
         ["5M", "1.5M", "500k", "214k", "200k", "104k"]

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Table 1(a) at the paper's budget (2M env steps per seed, the preset's; no --steps), 3 seeds per
-# cell: DISCO-DANCE on core 0, DIAYN on core 1, one maze after the other. Each cell takes ~55 min
+# cell: DISCO-DANCE on core 0, DIAYN on core 1, one maze after the other. Each cell takes 45-50 min
 # on one core of the 2-core development machine. Rerun to resume from the checkpoints (every
 # 100k); add mazes or methods, or raise --seeds, to extend the same table.
 set -e

@@ -9,20 +9,19 @@ import numpy as np
 from discodance.train.logger import read_table
 
 
-def evaluations_at(run_dir: str | Path, steps: int) -> dict[int, tuple[int, float]]:
-    """Each seed's evaluation for a budget of ``steps`` env steps: {seed: (env steps, coverage)}.
-
-    That is the first evaluation at or after ``steps`` (a run trained for ``steps`` evaluates
-    at the end of the chunk that reaches them), or the seed's last one if it never got there.
-    """
+def evaluations(run_dir: str | Path) -> dict[int, list[tuple[int, float]]]:
+    """Every evaluation of each seed, in training order: {seed: [(env steps, coverage), ...]}."""
     by_seed: dict[int, list[tuple[int, float]]] = {}
     for row in read_table(Path(run_dir) / "coverage.csv"):
         by_seed.setdefault(row["seed"], []).append((row["env_steps"], row["coverage"]))
-    chosen = {}
-    for seed, evals in sorted(by_seed.items()):
-        evals.sort()
-        chosen[seed] = next((e for e in evals if e[0] >= steps), evals[-1])
-    return chosen
+    return {seed: sorted(evals) for seed, evals in sorted(by_seed.items())}
+
+
+def at_budget(evals: list[tuple[int, float]], steps: int) -> tuple[int, float]:
+    """The evaluation for a budget of ``steps`` env steps: the first at or after ``steps`` (a
+    run trained for ``steps`` evaluates at the end of the chunk that reaches them), or the last
+    one if the seed never got there."""
+    return next((e for e in evals if e[0] >= steps), evals[-1])
 
 
 def mean_std(values) -> tuple[float, float]:

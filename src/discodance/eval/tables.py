@@ -10,17 +10,18 @@ its seed count. ``collect(..., at=N)`` reads every run at one budget N from its 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from discodance.eval import paper
-from discodance.eval.summary import evaluations_at, mean_std
+from discodance.eval.summary import at_budget, evaluations, mean_std
 
 
 @dataclass
 class Cell:
     by_seed: dict[int, tuple[int, float]]  # {seed: (env steps, coverage)}
     budget: int         # the paper's budget for the cell
+    reach: dict[int, int] = field(default_factory=dict)  # {seed: env steps its counted run trained}
 
     @property
     def coverage(self) -> list[float]:
@@ -31,11 +32,13 @@ class Cell:
         """The fewest env steps any of its seeds trained."""
         return min(steps for steps, _ in self.by_seed.values())
 
-    def add(self, seed: int, steps: int, coverage: float) -> None:
-        """Count a seed once: a seed found in two run directories (a run continued in a new
-        ``--out``, say) keeps its longest-trained evaluation."""
-        if seed not in self.by_seed or steps > self.by_seed[seed][0]:
-            self.by_seed[seed] = (steps, coverage)
+    def add(self, seed: int, steps: int, coverage: float, reach: int | None = None) -> None:
+        """Count a seed once: a seed found in two run directories (a run trained again, longer,
+        in a new ``--out``, say) counts from the run that trained furthest (``reach``, its last
+        evaluation; ``steps`` by default), at every budget the table is read at."""
+        reach = steps if reach is None else reach
+        if seed not in self.reach or reach > self.reach[seed]:
+            self.by_seed[seed], self.reach[seed] = (steps, coverage), reach
 
     @property
     def short(self) -> bool:
@@ -50,7 +53,7 @@ def collect(sweep_dir: Path, at: int | None = None) -> dict[tuple[str, str], Cel
     """Every run under ``sweep_dir``: {(maze, method[+variant]): Cell}.
 
     By default a run counts once finished (its eval.json). With ``at``, every run counts at its
-    evaluation for a budget of ``at`` env steps (``summary.evaluations_at``, from coverage.csv),
+    evaluation for a budget of ``at`` env steps (``summary.at_budget``, from coverage.csv),
     finished or not: one budget for runs trained to different lengths.
     """
     cells: dict[tuple[str, str], Cell] = {}
@@ -62,16 +65,16 @@ def collect(sweep_dir: Path, at: int | None = None) -> dict[tuple[str, str], Cel
         if at is None:
             summary = json.loads(path.read_text())
             seeds = summary.get("seeds") or range(config.get("seed", 0), config.get("seed", 0) + len(summary["coverage"]))
-            evaluations = dict(zip(seeds, zip(summary["env_steps"], summary["coverage"])))
+            chosen = {seed: (steps, cov, steps) for seed, steps, cov in zip(seeds, summary["env_steps"], summary["coverage"])}
         else:
-            evaluations = evaluations_at(path.parent, at)
-        if not evaluations:
+            chosen = {seed: (*at_budget(evals, at), evals[-1][0]) for seed, evals in evaluations(path.parent).items()}
+        if not chosen:
             continue
         maze = config["env"].partition("/")[2]
         method = config["method"] + (f"+{config['variant']}" if config.get("variant") else "")
         cell = cells.setdefault((maze, method), Cell({}, paper.BUDGET.get(maze, config["steps"])))
-        for seed, (steps, coverage) in evaluations.items():
-            cell.add(seed, steps, coverage)
+        for seed, (steps, coverage, reach) in chosen.items():
+            cell.add(seed, steps, coverage, reach)
     return cells
 
 

@@ -13,6 +13,7 @@ import math
 import signal
 import sys
 import time
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -244,10 +245,8 @@ def write_eval(run: Run, state, result: dict) -> dict:
 
 def skill_rollouts(run: Run, state, result: dict) -> dict:
     """What a skills figure draws: every slot's evaluation rollouts, which slots are skills,
-    each seed's guide (-1: none; UPSIDE draws its tree instead), coverage and env steps."""
+    each seed's guide (-1: none, as for every method without guidance), coverage and env steps."""
     guides = np.where(np.asarray(state.skills.has_guide), np.asarray(state.skills.guide), -1)
-    if run.cfg.method == "upside":
-        guides = np.full_like(guides, -1)
     return {"positions": np.asarray(result["positions"]), "active": np.asarray(result["active"]), "guides": guides,
             "coverage": np.asarray(result["coverage"], float), "env_steps": np.asarray(state.env_steps)}
 
@@ -267,7 +266,7 @@ def load_rollouts(run: Run) -> dict:
                 rollouts = {k: data[k] for k in data.files}
             rollouts["positions"] = rollouts["positions"].astype(np.float32)
             return rollouts
-        except (OSError, ValueError, KeyError) as err:
+        except (OSError, ValueError, KeyError, zipfile.BadZipFile) as err:
             raise CheckpointError(f"{path} is unreadable ({err}); delete it and run `discodance eval "
                                   f"{run.dir}` to write it again from the checkpoint") from None
     if ckpt.find(run.dir) is None:
