@@ -61,6 +61,22 @@ def test_a_seed_past_its_budget_is_frozen():
     assert int(state.replay.size[0]) == replay_size[0] and int(state.replay.size[1]) > replay_size[1]
 
 
+@pytest.mark.parametrize("stall_steps", [0, 1000])
+def test_stalled_growth_after_a_guide(stall_steps):
+    engine, cfg = engine_for(stall_steps=stall_steps)  # rho = 2, 4 skills
+    state = started(engine)
+    # 3 of 4 skills unconverged (not fewer than rho), a guide chosen, no growth for 5000 steps
+    skills = state.skills._replace(accuracy_fifo=state.skills.accuracy_fifo.at[0, 0].set(0.9),
+                                   has_guide=jnp.array([True]))
+    state = state._replace(skills=skills, env_steps=jnp.array([5000], jnp.int32))
+    need = bool(engine.needs_growth(state)[0])
+    assert need == bool(stall_steps)
+    if need:
+        state, _ = engine.grow(state, jnp.array([True]), jax.random.PRNGKey(1)[None])
+        assert int(state.skills.n_active[0]) == 6 and int(state.skills.threshold_raise[0]) == 2
+        assert int(state.skills.last_growth[0]) == 5000
+
+
 def test_diayn_has_a_fixed_uniform_skill_set():
     paper = resolve("maze/bottleneck", "diayn")
     assert paper.skills == paper.max_skills == 70 and paper.steps == 5_000_000

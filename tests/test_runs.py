@@ -138,6 +138,7 @@ def test_killed_and_resumed_run_ends_with_the_same_parameters(tmp_path, tiny):
     (["train", "--set", "epsilon=1.5"], "epsilon must lie in (0, 1)"),
     (["train", "--set", "batch_size=many"], "batch_size='many': expected int"),
     (["train", "--seeds", "0"], "seeds must be at least 1"),
+    (["train", "--method", "diayn", "--set", "stall_steps=250000"], "stall_steps is a fallback of guided growth"),
     (["eval", "/nonexistent/run"], "is not a run directory"),
     (["train", "--resume", "/nonexistent/run"], "is not a run directory"),
 ])
@@ -166,6 +167,25 @@ def test_corrupt_checkpoint_and_existing_run(tmp_path, tiny, capsys):
     assert main(["eval", str(run)]) == 2
     err = capsys.readouterr().err
     assert "is corrupt" in err and "checkpoint.prev.npz" not in err or "previous checkpoint" in err
+
+
+def test_a_checkpoint_from_before_the_stall_fallback_still_loads(tmp_path, tiny, capsys):
+    from discodance.train import checkpoint as ckpt
+    run = tmp_path / "run"
+    assert main(["train", "--steps", "1000", "--out", str(run), "--no-progress", *settings(tiny)]) == 0
+    with np.load(run / "checkpoint.npz") as data:
+        arrays = dict(data)
+    assert set(ckpt._ADDED_LATER) <= set(arrays)
+    for key in ckpt._ADDED_LATER:
+        del arrays[key]
+    np.savez(run / "checkpoint.npz", **arrays)
+    (run / "checkpoint.prev.npz").unlink(missing_ok=True)
+    assert main(["eval", str(run)]) == 0  # the older format: the fallback's state starts at zero
+    del arrays[".skills.growths"]
+    np.savez(run / "checkpoint.npz", **arrays)
+    capsys.readouterr()
+    assert main(["eval", str(run)]) == 2
+    assert "has no array .skills.growths" in capsys.readouterr().err
 
 
 def test_nan_in_training_stops_with_the_checkpoint_kept(tmp_path, tiny, monkeypatch):

@@ -64,6 +64,27 @@ def test_growth_rule():
     assert not bool(sk.should_grow(full, 0.5, 5))  # no room left: the cap guard
 
 
+def test_stall_fallback_is_the_release_branch_b():
+    # 6 of 30 unconverged: the paper's rule (fewer than rho = 5) does not fire.
+    six = skillset_with([0.9] * 24 + [0.1] * 6, capacity=100, guide=3)
+    stalled = lambda s, steps, stall=250_000: bool(sk.growth_stalled(s, 0.5, 5, steps, stall))
+    assert not bool(sk.should_grow(six, 0.5, 5))
+    assert not stalled(six, 250_000) and stalled(six, 250_001)  # more than 250k since the last growth
+    assert not stalled(six, 10**6, stall=0)  # off: the paper
+    assert not stalled(six._replace(has_guide=jnp.asarray(False)), 10**6)  # needs a guide
+    assert stalled(skillset_with([0.9] * 21 + [0.1] * 9, capacity=100, guide=3), 10**6)  # 9 < 2 rho
+    assert not stalled(skillset_with([0.9] * 20 + [0.1] * 10, capacity=100, guide=3), 10**6)
+    assert not stalled(skillset_with([0.9] * 26 + [0.1] * 4, capacity=100, guide=3), 10**6)  # rule A's case
+    # the stall growth adds rho skills and raises rho to 10 for good
+    grown, _ = sk.add_skills(six, 5, guide=3, env_steps=250_001, stalled=True)
+    assert int(grown.n_active) == 35 and int(grown.threshold_raise) == 5 and int(grown.last_growth) == 250_001
+    assert not stalled(grown, 500_001) and stalled(grown, 500_002)
+    nine = grown._replace(accuracy_fifo=grown.accuracy_fifo.at[:26].set(0.9))  # 9 unconverged
+    assert bool(sk.should_grow(nine, 0.5, 5))  # 9 < 10: the raised threshold
+    again, _ = sk.add_skills(nine, 5, guide=3, env_steps=260_000)  # a regular growth keeps rho
+    assert int(again.threshold_raise) == 5 and int(again.last_growth) == 260_000
+
+
 def test_add_skills_activates_slots_and_sets_the_guide():
     s = skillset_with([0.9, 0.8, 0.7], capacity=10)
     grown, new = sk.add_skills(s, 5, guide=2)

@@ -50,7 +50,8 @@ VARIANTS = {
     "efficient-walk": ({"efficient_walk": True}, "App. B: the efficient random walk"),
     "cells": ({"density": "cells"}, "App. C: cell-count density"),
     "curriculum": ({"grow": True, "skills": 30, "max_skills": 100}, "App. E.4: a growing skill set (DIAYN, DISDAIN)"),
-    "release": ({"discount": 0.9801, "priority": "softmax", "kl_clamp": True, "skills": 10, "episode_length": 50},
+    "release": ({"discount": 0.9801, "priority": "softmax", "kl_clamp": True, "skills": 10, "episode_length": 50,
+                 "stall_steps": 250_000},
                 "the authors' release's settings"),
 }
 

@@ -10,6 +10,7 @@ tests skills at s_T). It drives three rules:
 
 * apprentices: skills with accuracy <= eps are guided, weight (1 - accuracy)   (Eq. 5)
 * growth: when fewer than rho skills have accuracy <= eps, add rho skills      (App. A)
+  (optionally also the release's stall fallback, see ``growth_stalled``)
 * prioritised sampling: p(z) proportional to the discriminator error 1 - acc   (App. A)
 """
 
@@ -35,6 +36,8 @@ class SkillSet(NamedTuple):
     has_guide: jax.Array       # () bool: False until the first guide is chosen
     growths: jax.Array         # () int32: how many times skills were added
     parent: jax.Array          # (K,) int32: a skill's parent in a skill tree (UPSIDE); -1: the start
+    last_growth: jax.Array     # () int32: env step of the last growth (the stall fallback)
+    threshold_raise: jax.Array # () int32: added to rho by each stall growth (the stall fallback)
 
 
 def init_skillset(capacity: int, n_initial: int, fifo_length: int) -> SkillSet:
@@ -45,7 +48,8 @@ def init_skillset(capacity: int, n_initial: int, fifo_length: int) -> SkillSet:
                     fifo_next=jnp.zeros((capacity,), jnp.int32),
                     episodes=jnp.zeros((capacity,), jnp.int32),
                     guide=jnp.asarray(0, jnp.int32), has_guide=jnp.asarray(False),
-                    growths=jnp.asarray(0, jnp.int32), parent=jnp.full((capacity,), -1, jnp.int32))
+                    growths=jnp.asarray(0, jnp.int32), parent=jnp.full((capacity,), -1, jnp.int32),
+                    last_growth=jnp.asarray(0, jnp.int32), threshold_raise=jnp.asarray(0, jnp.int32))
 
 
 def skill_accuracy(skills: SkillSet):
@@ -97,9 +101,22 @@ def unconverged(skills: SkillSet, epsilon: float):
 
 
 def should_grow(skills: SkillSet, epsilon: float, threshold: int):
-    """The growth rule: fewer than ``threshold`` (rho) skills are unconverged, and there is room."""
+    """The growth rule: fewer than ``threshold`` (rho) skills are unconverged, and there is room.
+    Stall growths (below) raise the threshold for good, as the release does."""
     room = skills.n_active < skills.active.shape[0]
-    return (unconverged(skills, epsilon).sum() < threshold) & room
+    return (unconverged(skills, epsilon).sum() < threshold + skills.threshold_raise) & room
+
+
+def growth_stalled(skills: SkillSet, epsilon: float, threshold: int, env_steps, stall_steps: int):
+    """The release's fallback (not in the paper; off when ``stall_steps`` is 0): more than
+    ``stall_steps`` env steps since the last growth, a guide exists, and fewer than
+    2 rho unconverged skills (rho counting its raises). Such a growth raises rho by rho."""
+    if not stall_steps:
+        return jnp.asarray(False)
+    room = skills.n_active < skills.active.shape[0]
+    waited = env_steps - skills.last_growth > stall_steps
+    few = unconverged(skills, epsilon).sum() < 2 * threshold + skills.threshold_raise
+    return waited & skills.has_guide & few & room & ~should_grow(skills, epsilon, threshold)
 
 
 def apprentice_weights(skills: SkillSet, epsilon: float, use_coefficient: bool = True):
@@ -114,8 +131,9 @@ def apprentice_weights(skills: SkillSet, epsilon: float, use_coefficient: bool =
     return jnp.where(skills.active & not_guide & skills.has_guide, w, 0.0)
 
 
-def add_skills(skills: SkillSet, n_new: int, guide) -> tuple[SkillSet, jax.Array]:
-    """Activate the next ``n_new`` free slots (fewer at capacity) and make ``guide`` the guide.
+def add_skills(skills: SkillSet, n_new: int, guide, env_steps=0, stalled=False) -> tuple[SkillSet, jax.Array]:
+    """Activate the next ``n_new`` free slots (fewer at capacity) and make ``guide`` the guide,
+    at env step ``env_steps``; a ``stalled`` growth (the fallback) raises rho by ``n_new``.
 
     New skills start unconverged (accuracy 0). Returns the new set and a (K,) mask of the
     slots just added.
@@ -129,4 +147,5 @@ def add_skills(skills: SkillSet, n_new: int, guide) -> tuple[SkillSet, jax.Array
         accuracy_fifo=jnp.where(new[:, None], 0.0, skills.accuracy_fifo),
         fifo_next=jnp.where(new, 0, skills.fifo_next),
         guide=jnp.asarray(guide, jnp.int32), has_guide=jnp.asarray(True),
-        growths=skills.growths + 1), new
+        growths=skills.growths + 1, last_growth=jnp.asarray(env_steps, jnp.int32),
+        threshold_raise=skills.threshold_raise + jnp.where(stalled, n_new, 0).astype(jnp.int32)), new

@@ -21,6 +21,9 @@ from discodance.errors import CheckpointError
 CHECKPOINT = "checkpoint.npz"
 PREVIOUS = "checkpoint.prev.npz"
 _META = "__meta__"
+# State added after the first release of the format: a checkpoint without it resumes with the
+# initial value (zeros), which is what those runs had.
+_ADDED_LATER = (".skills.last_growth", ".skills.threshold_raise")
 
 
 def _key(path) -> str:
@@ -78,6 +81,9 @@ def load(path: Path, template) -> tuple[object, dict]:
         with np.load(path) as data:
             for p, leaf in leaves:
                 key = _key(p)
+                if key not in data and key in _ADDED_LATER:
+                    restored.append(np.zeros(leaf.shape, leaf.dtype))
+                    continue
                 if key not in data:
                     raise CheckpointError(f"checkpoint {path} has no array {key}: it was written by another "
                                           f"version or config of discodance.{way_out}")

@@ -86,6 +86,10 @@ class Config:
     weight 1 (the paper's 'w/o guide coef' ablation, Table 2)."""
     growth_threshold: int = 5
     """rho: grow when fewer than rho skills are unconverged, by rho new skills."""
+    stall_steps: int = 0
+    """The release's stall fallback (not in the paper): after more than this many env steps
+    without growth, with a guide chosen, grow if fewer than 2 rho skills are unconverged, and
+    raise rho by rho for good. 0 (the paper): off; the release: 250,000."""
     check_every: int = 10_000
     """Training environment steps between checks of the growth rule."""
     new_skill_init: str = "guide"
@@ -260,6 +264,9 @@ def _validate(cfg: Config) -> None:
     need(cfg.tau <= 1, f"tau must be at most 1, got {cfg.tau}")
     need(cfg.entropy_coef >= 0 and cfg.guide_coef >= 0, "entropy_coef and guide_coef must be non-negative")
     need(cfg.priority_floor >= 0, f"priority_floor must be non-negative, got {cfg.priority_floor}")
+    need(cfg.stall_steps >= 0, f"stall_steps must be non-negative (0 turns the fallback off), got {cfg.stall_steps}")
+    need(not cfg.stall_steps or (cfg.guide and cfg.grow),
+         "stall_steps is a fallback of guided growth: it needs guide=true and grow=true (or set stall_steps=0)")
     need(cfg.walk_fraction >= 0, f"walk_fraction must be non-negative, got {cfg.walk_fraction}")
     need(cfg.seed_steps >= 0 and cfg.episode_length >= 0 and cfg.action_range >= 0 and cfg.kde_bandwidth >= 0,
          "seed_steps, episode_length, action_range and kde_bandwidth must be non-negative")

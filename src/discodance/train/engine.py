@@ -222,7 +222,12 @@ class Engine:
         if not self.cfg.grow:
             return jnp.asarray(False)
         live = state.env_steps < self.cfg.steps
-        return live & sk.should_grow(state.skills, self.cfg.epsilon, self.cfg.growth_threshold)
+        return live & (sk.should_grow(state.skills, self.cfg.epsilon, self.cfg.growth_threshold)
+                       | self._stalled(state))
+
+    def _stalled(self, state: TrainState):
+        cfg = self.cfg
+        return sk.growth_stalled(state.skills, cfg.epsilon, cfg.growth_threshold, state.env_steps, cfg.stall_steps)
 
     def _grow(self, state: TrainState, need, key):
         """Choose a guide, freeze a copy of the policy, add rho skills initialised from it."""
@@ -230,10 +235,10 @@ class Engine:
         agent = state.agent
         if cfg.guide:
             guide, cost = self._choose_guide(state, key)
-            skills, new = sk.add_skills(state.skills, cfg.growth_threshold, guide)
+            skills, new = sk.add_skills(state.skills, cfg.growth_threshold, guide, state.env_steps, self._stalled(state))
         else:  # a growing skill set without guidance (the paper's curriculum baseline, App. E.4)
             guide, cost = jnp.asarray(-1, jnp.int32), jnp.asarray(0, jnp.int32)
-            skills, new = sk.add_skills(state.skills, cfg.growth_threshold, state.skills.guide)
+            skills, new = sk.add_skills(state.skills, cfg.growth_threshold, state.skills.guide, state.env_steps)
             skills = skills._replace(has_guide=state.skills.has_guide)
         actor, critic, target = agent.actor, agent.critic, agent.target_critic
         if cfg.guide and cfg.new_skill_init == "guide":
