@@ -100,11 +100,14 @@ def unconverged(skills: SkillSet, epsilon: float):
     return skills.active & (skill_accuracy(skills) <= epsilon)
 
 
+def _has_room(skills: SkillSet):
+    return skills.n_active < skills.active.shape[0]
+
+
 def should_grow(skills: SkillSet, epsilon: float, threshold: int):
     """The growth rule: fewer than ``threshold`` (rho) skills are unconverged, and there is room.
     Stall growths (below) raise the threshold for good, as the release does."""
-    room = skills.n_active < skills.active.shape[0]
-    return (unconverged(skills, epsilon).sum() < threshold + skills.threshold_raise) & room
+    return (unconverged(skills, epsilon).sum() < threshold + skills.threshold_raise) & _has_room(skills)
 
 
 def growth_stalled(skills: SkillSet, epsilon: float, threshold: int, env_steps, stall_steps: int):
@@ -113,10 +116,9 @@ def growth_stalled(skills: SkillSet, epsilon: float, threshold: int, env_steps, 
     2 rho unconverged skills (rho counting its raises). Such a growth raises rho by rho."""
     if not stall_steps:
         return jnp.asarray(False)
-    room = skills.n_active < skills.active.shape[0]
     waited = env_steps - skills.last_growth > stall_steps
     few = unconverged(skills, epsilon).sum() < 2 * threshold + skills.threshold_raise
-    return waited & skills.has_guide & few & room & ~should_grow(skills, epsilon, threshold)
+    return waited & skills.has_guide & few & _has_room(skills) & ~should_grow(skills, epsilon, threshold)
 
 
 def apprentice_weights(skills: SkillSet, epsilon: float, use_coefficient: bool = True):
