@@ -9,6 +9,7 @@ from discodance import sweep
 from discodance.cli import main
 from discodance.errors import ConfigError
 from discodance.eval import tables
+from discodance.presets import resolve, run_label, settings_changed
 
 TINY = ["hidden_dim=32", "batch_size=32", "replay_size=2000", "check_every=500", "seed_steps=0", "eval_episodes=1",
         "eval_every=1000", "checkpoint_every=1000", "skills=4", "max_skills=4"]
@@ -46,6 +47,40 @@ def test_run_state(tmp_path):
     with pytest.raises(ConfigError, match="no checkpoint to continue from"):
         sweep.run_state(run, steps=5000)  # never restarted from scratch over finished results
     assert (run / "eval.json").exists()
+
+
+def test_a_sweep_refuses_a_run_folder_made_with_other_settings(tmp_path):
+    """A run's folder names its method and seeds only: a sweep with other --set settings must not
+    skip it as done, continue it or clear it."""
+    spec = sweep.expand(["disco-dance"], ["maze/s"], seeds=1, steps=1000)[0]
+    run = tmp_path / spec.relpath
+    run.mkdir(parents=True)
+    made = resolve("maze/s", "disco-dance", {"skills": 10, "steps": 1000}).to_dict()
+    (run / "config.json").write_text(json.dumps(made))
+    (run / "eval.json").write_text(json.dumps({"env_steps": [1000]}))
+    with pytest.raises(ConfigError, match=r"trained with skills=10, but this sweep asks for the preset's settings"):
+        sweep._prepare(spec, tmp_path)
+    same = sweep.expand(["disco-dance"], ["maze/s"], seeds=1, steps=1000, settings=["skills=10"])[0]
+    assert sweep._prepare(same, tmp_path) == "done"
+    other = sweep.expand(["disco-dance"], ["maze/s"], seeds=1, steps=1000, settings=["skills=20"])[0]
+    with pytest.raises(ConfigError, match="asks for skills=20"):
+        sweep._prepare(other, tmp_path)
+    assert (run / "eval.json").exists()  # nothing cleared
+
+
+def test_settings_changed_from_the_preset():
+    preset = resolve("maze/y", "disco-dance").to_dict()
+    assert settings_changed(preset) == {} and run_label(preset) == "disco-dance"
+    # the budget, seeds and how often it evaluates or saves say nothing about what a run learns
+    kept = {**preset, "steps": 123, "seed": 4, "seeds": 2, "eval_every": 7, "checkpoint_every": 9}
+    assert settings_changed(kept) == {}
+    changed = resolve("maze/y", "disco-dance", {"skills": 10, "epsilon": 0.3}).to_dict()
+    assert settings_changed(changed) == {"skills": 10, "epsilon": 0.3}
+    assert run_label(changed) == "disco-dance (epsilon=0.3, skills=10)"
+    # a variant's own settings are its preset; a field a run predates counts as the preset's
+    walk = resolve("maze/y", "disco-dance+walk-0.5").to_dict()
+    assert run_label(walk) == "disco-dance+walk-0.5"
+    assert run_label({"env": "maze/y", "method": "diayn", "variant": "", "skills": 20}) == "diayn (skills=20)"
 
 
 def test_run_spec_budget_is_the_preset_unless_given():
@@ -90,6 +125,9 @@ def test_local_sweep_skips_resumes_extends_and_reports_failures(tmp_path, capsys
     # tables and figures from the sweep
     assert main(["table", str(out)]) == 0
     assert "DIAYN" in (out / "table1.md").read_text() and "\\toprule" in (out / "table2.tex").read_text()
+    # the tiny settings are not the paper's preset: these runs are listed apart, not in its cells
+    assert "| DIAYN | – |" in (out / "table1.md").read_text()
+    assert "| diayn (batch_size=32, " in (out / "others.md").read_text()
     assert main(["plot", str(out)]) == 0
     assert (out / "coverage-maze-y.png").exists() and (out / "skills-maze-bottleneck.png").exists()
     assert (out / "skills-maze-y.png").exists()
@@ -110,10 +148,11 @@ def test_ray_backend_on_a_local_instance(tmp_path):
 
 
 # ---- the tables' maths ------------------------------------------------------------------
-def fake_run(root, env, method, variant, coverage, steps, first_seed=0):
+def fake_run(root, env, method, variant, coverage, steps, first_seed=0, **settings):
     run = root / env.replace("/", "-") / (method + (f"+{variant}" if variant else "")) / f"seeds-{len(list(root.rglob('*')))}"
     run.mkdir(parents=True)
-    (run / "config.json").write_text(json.dumps({"env": env, "method": method, "variant": variant, "steps": steps}))
+    config = {"env": env, "method": method, "variant": variant, "steps": steps, **settings}
+    (run / "config.json").write_text(json.dumps(config))
     seeds = list(range(first_seed, first_seed + len(coverage)))
     (run / "eval.json").write_text(json.dumps({"seeds": seeds, "coverage": coverage, "env_steps": [steps] * len(coverage)}))
 
@@ -138,6 +177,24 @@ def test_table_cells_means_bold_and_marks(tmp_path):
     t2 = tables.table2(cells)
     assert "DISCO-DANCE w/o random walk | 61.0 ± 1.4 [2] | 70.3 ± 10.7" in t2
     assert "\\textbf{80.0 $\\pm$ 10.0} [3]" in tables.table2(cells, latex=True)
+
+
+def test_table_keeps_runs_with_changed_settings_out_of_the_preset_cell(tmp_path):
+    fake_run(tmp_path, "maze/s", "disco-dance", "", [60.0, 62.0], 2_000_000, skills=30)  # the preset's value
+    fake_run(tmp_path, "maze/s", "disco-dance", "", [80.0, 90.0], 2_000_000, first_seed=5, skills=10)
+    fake_run(tmp_path, "maze/s", "disco-dance", "release", [70.0], 2_000_000)
+    fake_run(tmp_path, "maze/y", "diayn", "", [50.0], 2_000_000)
+    cells = tables.collect(tmp_path)
+    assert cells[("s", "disco-dance")].coverage == [60.0, 62.0]
+    assert cells[("s", "disco-dance (skills=10)")].coverage == [80.0, 90.0]
+    assert "**61.0 ± 1.4** [2]" in tables.table1(cells) and "85.0 ± 7.1" not in tables.table1(cells)
+    md = tables.others(cells)
+    rows = {line.split(" | ")[0].strip("| "): line for line in md.splitlines()[2:]}
+    assert md.splitlines()[0] == "| method | S |"  # only the mazes these runs are on; ours only
+    assert set(rows) == {"disco-dance (skills=10)", "disco-dance+release"}
+    assert "**85.0 ± 7.1** [2]" in rows["disco-dance (skills=10)"] and "70.0 ± 0.0 [1]" in rows["disco-dance+release"]
+    assert "\\begin{tabular}{lr}" in tables.others(cells, latex=True)
+    assert tables.others({key: cells[key] for key in [("s", "disco-dance"), ("y", "diayn")]}) is None
 
 
 def test_table_at_one_budget_from_coverage_csv(tmp_path):

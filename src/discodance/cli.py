@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
@@ -114,7 +115,9 @@ def cmd_plot(args) -> int:
         for path in write_figures(run, load_rollouts(run), out):
             print(f"wrote {path}")
     if len(runs) > 1:
-        names = [r.cfg.method + (f"+{r.cfg.variant}" if r.cfg.variant else "") for r in runs]
+        from discodance.presets import run_label
+
+        names = [run_label(r.cfg.to_dict()) for r in runs]
         labels = [n if names.count(n) == 1 else f"{n} ({r.dir})" for n, r in zip(names, runs)]
         curves = {label: read_table(r.dir / "coverage.csv") for label, r in zip(labels, runs)}
         path = plots.compare_coverage(curves, Path(args.out) / "coverage.png",
@@ -138,18 +141,27 @@ def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
         here = [run for run in runs if run["env"] == env]
         curves: dict[str, list] = {}
         for run in here:
-            curves.setdefault(run["method"], []).extend(read_table(sweep_dir / run["path"] / "coverage.csv"))
+            curves.setdefault(_run_label(sweep_dir / run["path"], run["method"]), []).extend(
+                read_table(sweep_dir / run["path"] / "coverage.csv"))
         written.append(plots.compare_coverage(curves, out / f"coverage-{name}.png",
                                               title=f"state coverage on {env} (mean ± std over seeds)"))
-        panels = [p for p in (_skills_panel(sweep_dir / run["path"], run["method"])
-                              for run in here if run["first_seed"] == 0) if p]
+        panels = [p for p in (_skills_panel(sweep_dir / run["path"]) for run in here if run["first_seed"] == 0) if p]
         if panels:
             written.append(plots.panels_figure(panels, out / f"skills-{name}.png",
                                                f"skills of every method on {env} (first seed; guide in bold red)"))
     return written
 
 
-def _skills_panel(run_dir: Path, method: str):
+def _run_label(run_dir: Path, method: str) -> str:
+    """The run's name in a figure, as in the tables (``presets.run_label``); ``method`` until
+    the run has written its configuration."""
+    from discodance.presets import run_label
+
+    config = run_dir / "config.json"
+    return run_label(json.loads(config.read_text())) if config.exists() else method
+
+
+def _skills_panel(run_dir: Path):
     """(env, positions, active, guide, title) of a run's first seed, or None (and why) if it
     has not been evaluated or cannot be drawn."""
     from discodance.eval.paper import NAMES
@@ -163,8 +175,9 @@ def _skills_panel(run_dir: Path, method: str):
     except CheckpointError as err:
         print(f"left out of the skills figure: {err}", file=sys.stderr)
         return None
-    base, _, variant = method.partition("+")
-    label = NAMES.get(base, method) + (f" ({variant})" if variant else "")
+    name, _, rest = _run_label(run_dir, "").partition(" ")
+    base, _, variant = name.partition("+")
+    label = " ".join(filter(None, [NAMES.get(base, base), f"({variant})" if variant else "", rest]))
     return (opened.env, rollouts["positions"][0], rollouts["active"][0], int(rollouts["guides"][0]),
             f"{label}: {rollouts['coverage'][0]:.1f}%")
 
@@ -195,14 +208,21 @@ def cmd_table(args) -> int:
         raise DiscoDanceError(f"{args.sweep_dir} holds {found}")
     out = Path(args.out or args.sweep_dir)
     out.mkdir(parents=True, exist_ok=True)
-    for name, make in (("table1", tables.table1), ("table2", tables.table2)):
+    written = []
+    for name, make, title in (("table1", tables.table1, "Table 1(a): state coverage on the 2D mazes"),
+                              ("table2", tables.table2, "Table 2: DISCO-DANCE's components on Bottleneck"),
+                              ("others", tables.others, "Runs neither paper table shows (variants, changed "
+                                                        "settings, other mazes)")):
+        if make(cells) is None:
+            (out / f"{name}.md").unlink(missing_ok=True)  # a stale one from an earlier run
+            (out / f"{name}.tex").unlink(missing_ok=True)
+            continue
         markdown = make(cells) + "\n\n" + tables.note(args.at) + "\n"
         (out / f"{name}.md").write_text(markdown)
         (out / f"{name}.tex").write_text(make(cells, latex=True) + "\n")
-        title = "Table 1(a): state coverage on the 2D mazes" if name == "table1" else \
-            "Table 2: DISCO-DANCE's components on Bottleneck"
         print(f"{title}\n\n{markdown}")
-    print(f"wrote {out}/table1.md, table1.tex, table2.md, table2.tex")
+        written += [f"{name}.md", f"{name}.tex"]
+    print(f"wrote {out}/" + ", ".join(written))
     return 0
 
 

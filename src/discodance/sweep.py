@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 from discodance.errors import ConfigError
-from discodance.presets import resolve, split_method, variant_settings
+from discodance.presets import resolve, settings_changed, split_method, variant_settings
 from discodance.train.config import apply_overrides
 
 SWEEP_FILE = "sweep.json"
@@ -111,9 +111,26 @@ def command(spec: RunSpec, sweep_dir: Path, state: str, cpu: int | None = None) 
     return base + spec.train_args(run_dir)
 
 
+def _check_settings(spec: RunSpec, run_dir: Path) -> None:
+    """Refuse to skip, continue or clear a run that was made with other settings than ``spec``
+    asks for (a run's folder names its method and seeds, not its ``--set`` settings)."""
+    config = run_dir / "config.json"
+    if not config.exists():
+        return
+    have = settings_changed(json.loads(config.read_text()))
+    want = settings_changed(resolve(spec.env, spec.method, apply_overrides({}, list(spec.settings))).to_dict())
+    if have != want:
+        def describe(changed: dict) -> str:
+            return ", ".join(f"{k}={v}" for k, v in sorted(changed.items())) or "the preset's settings"
+        raise ConfigError(f"{run_dir} was trained with {describe(have)}, but this sweep asks for {describe(want)}; "
+                          f"give this sweep its own --out (`discodance table` and `plot` read several sweeps "
+                          f"under one folder), or repeat the --set settings the folder was made with")
+
+
 def _prepare(spec: RunSpec, sweep_dir: Path) -> str:
     """The run's state; a directory left without checkpoint by a crash is cleared to start anew."""
     run_dir = Path(sweep_dir) / spec.relpath
+    _check_settings(spec, run_dir)
     state = run_state(run_dir, spec.budget())
     if state == "new" and run_dir.exists():
         shutil.rmtree(run_dir)

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from discodance.eval import paper
+from discodance.presets import run_label
 from discodance.eval.summary import at_budget, evaluations, mean_std
 
 
@@ -50,7 +51,8 @@ class Cell:
 
 
 def collect(sweep_dir: Path, at: int | None = None) -> dict[tuple[str, str], Cell]:
-    """Every run under ``sweep_dir``: {(maze, method[+variant]): Cell}.
+    """Every run under ``sweep_dir``: {(maze, label): Cell}, the label ``method[+variant]``
+    followed by any settings the run changed from that preset (``presets.run_label``).
 
     By default a run counts once finished (its eval.json). With ``at``, every run counts at its
     evaluation for a budget of ``at`` env steps (``summary.at_budget``, from coverage.csv),
@@ -71,8 +73,7 @@ def collect(sweep_dir: Path, at: int | None = None) -> dict[tuple[str, str], Cel
         if not chosen:
             continue
         maze = config["env"].partition("/")[2]
-        method = config["method"] + (f"+{config['variant']}" if config.get("variant") else "")
-        cell = cells.setdefault((maze, method), Cell({}, paper.BUDGET.get(maze, config["steps"])))
+        cell = cells.setdefault((maze, run_label(config)), Cell({}, paper.BUDGET.get(maze, config["steps"])))
         for seed, (steps, coverage, reach) in chosen.items():
             cell.add(seed, steps, coverage, reach)
     return cells
@@ -112,20 +113,25 @@ def _steps(n: int) -> str:
 
 
 def render(cells, rows: dict[str, str], columns: dict[str, str], paper_numbers, latex: bool) -> str:
-    """A table: one row per method, for each column our cell and the paper's side by side."""
+    """A table: one row per method, for each column our cell and the paper's side by side
+    (ours alone where ``paper_numbers`` is None)."""
     best = best_means(cells, rows, columns)
-    header = ["method"] + [f"{name} ({'ours' if i % 2 == 0 else 'paper'})"
-                           for name in columns.values() for i in range(2)]
+    if paper_numbers is None:
+        header = ["method"] + list(columns.values())
+    else:
+        header = ["method"] + [f"{name} ({'ours' if i % 2 == 0 else 'paper'})"
+                               for name in columns.values() for i in range(2)]
     lines = []
     for row, label in rows.items():
         line = [label]
         for col in columns:
             line.append(_cell_text(cells, (col, row), best, latex))
-            reported = paper_numbers(row, col)
-            line.append("–" if reported is None else _fmt(*reported))
+            if paper_numbers is not None:
+                reported = paper_numbers(row, col)
+                line.append("–" if reported is None else _fmt(*reported))
         lines.append(line)
     if latex:
-        spec = "l" + "rr" * len(columns)
+        spec = "l" + "r" * (len(header) - 1)
         body = " \\\\\n".join(" & ".join(line).replace("±", "$\\pm$").replace("–", "--") for line in lines)
         head = " & ".join(header)
         return f"\\begin{{tabular}}{{{spec}}}\n\\toprule\n{head} \\\\\n\\midrule\n{body} \\\\\n\\bottomrule\n\\end{{tabular}}"
@@ -146,13 +152,36 @@ NOTE = ("Mean ± sample std over seeds of the final state coverage (%); [n] seed
         "The paper reports 10 seeds.")
 
 
+def _maze_name(maze: str) -> str:
+    """The paper's name of a maze (Y, Bottleneck); a user's map by its own name."""
+    if maze not in paper.TABLE1_MAZES:
+        return maze
+    return maze.upper() if len(maze) == 1 else maze.capitalize()
+
+
 def table1(cells, latex: bool = False) -> str:
     rows = {m: paper.NAMES[m] for m in paper.TABLE1_METHODS}
-    cols = {m: m.capitalize() if m != "bottleneck" else "Bottleneck" for m in paper.TABLE1_MAZES}
-    cols["y"], cols["w"], cols["s"] = "Y", "W", "S"
+    cols = {m: _maze_name(m) for m in paper.TABLE1_MAZES}
     return render(cells, rows, cols, lambda r, c: paper.TABLE1.get(r, {}).get(c), latex)
 
 
 def table2(cells, latex: bool = False) -> str:
     return render(cells, paper.TABLE2_ROWS, {"bottleneck": "Bottleneck"},
                   lambda r, c: paper.TABLE2.get(r), latex)
+
+
+def _in_paper_tables(maze: str, label: str) -> bool:
+    return (maze in paper.TABLE1_MAZES and label in paper.TABLE1_METHODS) or \
+        (maze == "bottleneck" and label in paper.TABLE2_ROWS)
+
+
+def others(cells, latex: bool = False) -> str | None:
+    """Every cell neither paper table shows (other variants, changed settings, user mazes),
+    ours only; None when there is none."""
+    keys = [key for key in cells if not _in_paper_tables(*key)]
+    if not keys:
+        return None
+    rows = {label: label for label in sorted({label for _, label in keys})}
+    mazes = [m for m in paper.TABLE1_MAZES if any(maze == m for maze, _ in keys)]
+    mazes += sorted({maze for maze, _ in keys} - set(mazes))
+    return render({key: cells[key] for key in keys}, rows, {m: _maze_name(m) for m in mazes}, None, latex)

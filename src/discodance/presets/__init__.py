@@ -56,6 +56,31 @@ VARIANTS = {
 }
 
 
+# Config fields that say how long a run is and how it is kept, not what it learns: left out
+# when a run is compared with its preset (a cell of a table holds runs of every budget).
+BOOKKEEPING = ("env", "method", "variant", "seed", "seeds", "steps", "eval_every", "checkpoint_every")
+
+
+def _preset_name(config: dict) -> str:
+    return config["method"] + (f"+{config['variant']}" if config.get("variant") else "")
+
+
+def settings_changed(config: dict) -> dict:
+    """The settings of a run (its config.json) that differ from its preset, the method and
+    variant on its environment: e.g. {"skills": 10} for a run made with ``--set skills=10``.
+    Fields the run does not record (it predates them) count as the preset's."""
+    preset = resolve(config["env"], _preset_name(config)).to_dict()
+    return {key: value for key, value in config.items()
+            if key in preset and key not in BOOKKEEPING and value != preset[key]}
+
+
+def run_label(config: dict) -> str:
+    """A run's name in tables and figures: ``method[+variant]``, then any settings it changed,
+    e.g. ``disco-dance (skills=10)``, so that such runs are never mixed into the preset's."""
+    changed = settings_changed(config)
+    return _preset_name(config) + (" (" + ", ".join(f"{key}={value}" for key, value in sorted(changed.items())) + ")" if changed else "")
+
+
 def split_method(name: str) -> tuple[str, str | None]:
     """``disco-dance+no-random-walk`` -> ("disco-dance", "no-random-walk")."""
     method, _, variant = name.partition("+")
