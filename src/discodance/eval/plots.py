@@ -115,8 +115,8 @@ def compare_coverage(curves: dict[str, list[dict]], path: Path, title: str = "")
     """Several runs' coverage curves on one axis; ``curves`` maps a label to coverage.csv rows."""
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(figsize=(5.5, 3.6))
-    for label, rows in curves.items():
-        coverage_curve(rows, path, label=label, ax=ax)
+    for label, rows in curves.items():  # a run's label lists the settings it changed: wrap it
+        coverage_curve(rows, path, label=textwrap.fill(label, 40, subsequent_indent="  "), ax=ax)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
