@@ -165,6 +165,7 @@ def _skills_panel(run_dir: Path):
     """(env, positions, active, guide, title) of a run's first seed, or None (and why) if it
     has not been evaluated or cannot be drawn."""
     from discodance.eval.paper import NAMES
+    from discodance.presets import describe_settings, settings_changed
     from discodance.train.trainer import load_rollouts, open_run
 
     if not (run_dir / "eval.json").exists():
@@ -175,9 +176,10 @@ def _skills_panel(run_dir: Path):
     except CheckpointError as err:
         print(f"left out of the skills figure: {err}", file=sys.stderr)
         return None
-    name, _, rest = _run_label(run_dir, "").partition(" ")
-    base, _, variant = name.partition("+")
-    label = " ".join(filter(None, [NAMES.get(base, base), f"({variant})" if variant else "", rest]))
+    changed = describe_settings(settings_changed(opened.cfg.to_dict()))
+    label = " ".join(filter(None, [NAMES.get(opened.cfg.method, opened.cfg.method),
+                                   f"({opened.cfg.variant})" if opened.cfg.variant else "",
+                                   f"({changed})" if changed else ""]))
     return (opened.env, rollouts["positions"][0], rollouts["active"][0], int(rollouts["guides"][0]),
             f"{label}: {rollouts['coverage'][0]:.1f}%")
 
@@ -213,11 +215,12 @@ def cmd_table(args) -> int:
                               ("table2", tables.table2, "Table 2: DISCO-DANCE's components on Bottleneck"),
                               ("others", tables.others, "Runs neither paper table shows (variants, changed "
                                                         "settings, other mazes)")):
-        if make(cells) is None:
+        table = make(cells)
+        if table is None:
             (out / f"{name}.md").unlink(missing_ok=True)  # a stale one from an earlier run
             (out / f"{name}.tex").unlink(missing_ok=True)
             continue
-        markdown = make(cells) + "\n\n" + tables.note(args.at) + "\n"
+        markdown = table + "\n\n" + tables.note(args.at) + "\n"
         (out / f"{name}.md").write_text(markdown)
         (out / f"{name}.tex").write_text(make(cells, latex=True) + "\n")
         print(f"{title}\n\n{markdown}")

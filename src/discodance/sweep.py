@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 from discodance.errors import ConfigError
-from discodance.presets import resolve, settings_changed, split_method, variant_settings
+from discodance.presets import describe_settings, resolve, settings_changed, split_method, variant_settings
 from discodance.train.config import apply_overrides
 
 SWEEP_FILE = "sweep.json"
@@ -120,9 +120,8 @@ def _check_settings(spec: RunSpec, run_dir: Path) -> None:
     have = settings_changed(json.loads(config.read_text()))
     want = settings_changed(resolve(spec.env, spec.method, apply_overrides({}, list(spec.settings))).to_dict())
     if have != want:
-        def describe(changed: dict) -> str:
-            return ", ".join(f"{k}={v}" for k, v in sorted(changed.items())) or "the preset's settings"
-        raise ConfigError(f"{run_dir} was trained with {describe(have)}, but this sweep asks for {describe(want)}; "
+        have_text, want_text = (describe_settings(c) or "the preset's settings" for c in (have, want))
+        raise ConfigError(f"{run_dir} was trained with {have_text}, but this sweep asks for {want_text}; "
                           f"give this sweep its own --out (`discodance table` and `plot` read several sweeps "
                           f"under one folder), or repeat the --set settings the folder was made with")
 

@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from discodance.eval import paper
-from discodance.presets import run_label
 from discodance.eval.summary import at_budget, evaluations, mean_std
+from discodance.presets import run_label
 
 
 @dataclass

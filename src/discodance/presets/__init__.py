@@ -74,11 +74,16 @@ def settings_changed(config: dict) -> dict:
             if key in preset and key not in BOOKKEEPING and value != preset[key]}
 
 
+def describe_settings(changed: dict) -> str:
+    """``{"skills": 10, "epsilon": 0.3}`` -> ``"epsilon=0.3, skills=10"``."""
+    return ", ".join(f"{key}={value}" for key, value in sorted(changed.items()))
+
+
 def run_label(config: dict) -> str:
     """A run's name in tables and figures: ``method[+variant]``, then any settings it changed,
     e.g. ``disco-dance (skills=10)``, so that such runs are never mixed into the preset's."""
     changed = settings_changed(config)
-    return _preset_name(config) + (" (" + ", ".join(f"{key}={value}" for key, value in sorted(changed.items())) + ")" if changed else "")
+    return _preset_name(config) + (f" ({describe_settings(changed)})" if changed else "")
 
 
 def split_method(name: str) -> tuple[str, str | None]:
