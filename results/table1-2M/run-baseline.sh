@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# A baseline at the paper's budget (2M env steps per seed, 3 seeds), into the same sweep as run.sh
+# so that `discodance plot` and `discodance table` see it beside DISCO-DANCE and DIAYN: one sweep
+# per CORE:MAZES pair, each pinned to its core. Finished cells are skipped; interrupted ones resume
+# from their checkpoints (every 100k, and at Ctrl-C). Runs made with it:
+#   bash results/table1-2M/run-baseline.sh aps 1:maze/s,maze/w 0:maze/y
+#     S first, alone (45-50 min); W and Y ~2.5 h each on a slower machine, over two sessions.
+#     Empty left out: APS covers 100.0 ± 0.0 of it at 200k (results/tables-full).
+#   bash results/table1-2M/run-baseline.sh upside 0:maze/y 1:maze/w
+#     In progress (stopped near 1M): at 200k UPSIDE's tree has 3-4 skills and covers far less
+#     than the paper's UPSIDE; this tests whether the gap is budget.
+set -e
+method=$1; shift
+for pair in "$@"; do
+  taskset -c "${pair%%:*}" discodance sweep --methods "$method" --envs "${pair#*:}" --seeds 3 \
+      --workers 1 --no-progress --out results/table1-2M &
+  sleep 10  # staggered: every sweep adds its runs to sweep.json
+done
+wait
