@@ -1,6 +1,10 @@
 """Sweeps (expansion, skip, resume, failures; local processes and Ray) and the paper's tables."""
 
 import json
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -131,6 +135,32 @@ def test_local_sweep_skips_resumes_extends_and_reports_failures(tmp_path, capsys
     assert main(["plot", str(out)]) == 0
     assert (out / "coverage-maze-y.png").exists() and (out / "skills-maze-bottleneck.png").exists()
     assert (out / "skills-maze-y.png").exists()
+
+
+@pytest.mark.slow
+def test_stopping_a_local_sweep_checkpoints_the_running_run_and_starts_no_more(tmp_path):
+    out = tmp_path / "sweep"
+    cmd = [sys.executable, "-m", "discodance.cli", "sweep", "--methods", "diayn", "--envs", "maze/y", "--seeds", "2",
+           "--seeds-per-run", "1", "--workers", "1", "--steps", "10000000", "--out", str(out), "--no-progress"]
+    proc = subprocess.Popen(cmd + [x for s in TINY for x in ("--set", s)], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    first, second = out / "maze-y/diayn/seeds-0-0", out / "maze-y/diayn/seeds-1-1"
+    deadline = time.time() + 600
+    while not (first / "checkpoint.npz").exists():
+        assert proc.poll() is None and time.time() < deadline, proc.communicate()[0]
+        time.sleep(0.5)
+    time.sleep(1)  # let the first checkpoint's write finish
+    before = (first / "checkpoint.npz").stat().st_mtime
+    proc.send_signal(signal.SIGTERM)
+    text = proc.communicate(timeout=300)[0]
+    assert proc.returncode == 130, text
+    assert "sweep interrupted: 1 running run(s) stopped" in text
+    # the run got one interrupt, wrote a checkpoint at the end of its chunk, and ended before the sweep did
+    log = (out / "maze-y/diayn/seeds-0-0.log").read_text()
+    assert "finishing this chunk and writing a checkpoint" in log and "discodance: interrupted" in log
+    assert (first / "checkpoint.npz").stat().st_mtime > before
+    assert sweep.run_state(first) == "resume"
+    assert not second.exists()  # the pending run was never started
 
 
 @pytest.mark.slow

@@ -196,6 +196,10 @@ def cmd_sweep(args) -> int:
           f"({len(result['skipped'])} already were), {len(result['failed'])} failed")
     for spec, code, log in result["failed"]:
         print(f"  failed: {spec.relpath} (exit {code}), log {log}")
+    if result["stopped"]:
+        print(f"sweep interrupted: {len(result['interrupted'])} running run(s) stopped, each at its last "
+              f"checkpoint; run the same command again to go on")
+        return 130
     return 1 if result["failed"] else 0
 
 

@@ -19,6 +19,7 @@ import dataclasses
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -29,6 +30,7 @@ from discodance.presets import describe_settings, resolve, settings_changed, spl
 from discodance.train.config import apply_overrides
 
 SWEEP_FILE = "sweep.json"
+INTERRUPTED = 130  # the exit code of a run stopped by Ctrl-C (after its checkpoint)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -152,7 +154,13 @@ def _child_env() -> dict:
 
 
 class LocalBackend:
-    """Up to ``workers`` runs at once as local processes, each pinned to its own core."""
+    """Up to ``workers`` runs at once as local processes, each pinned to its own core.
+
+    Stopping: Ctrl-C or SIGTERM to the sweep starts no more runs and passes one interrupt to each
+    running one, which then finishes its chunk, writes a checkpoint and exits (a second Ctrl-C is
+    passed on too: stop at once). The runs sit in their own session so that this is the only
+    interrupt they get. A run interrupted on its own (exit 130) is reported as interrupted, not
+    failed, and the sweep starts no more runs after it either."""
 
     def __init__(self, workers: int | None = None):
         cores = sorted(os.sched_getaffinity(0))
@@ -161,28 +169,50 @@ class LocalBackend:
 
     def run(self, jobs, on_event):
         """``jobs``: (spec, state, sweep dir) triples; ``on_event(kind, spec, info)`` hears of every
-        start and end. Returns {spec: exit code}."""
+        start and end. Returns {spec: exit code}; raises KeyboardInterrupt, once the running runs
+        have stopped, if the sweep or one of its runs was interrupted."""
         pending, running, codes = list(jobs), {}, {}
         free = list(range(self.workers))
-        while pending or running:
-            while pending and free:
-                slot = free.pop(0)
-                spec, state, sweep_dir = pending.pop(0)
-                cpu = None if self.cores is None else self.cores[slot % len(self.cores)]
-                log = open(log_path(spec, sweep_dir), "a")
-                proc = subprocess.Popen(command(spec, sweep_dir, state, cpu), stdout=log, stderr=subprocess.STDOUT,
-                                        env=_child_env())
-                running[proc] = (spec, slot, log)
-                on_event("start", spec, state)
-            time.sleep(0.5)
-            for proc in [p for p in running if p.poll() is not None]:
-                spec, slot, log = running.pop(proc)
-                log.close()
-                free.append(slot)
-                codes[spec] = proc.returncode
-                on_event("end", spec, proc.returncode)
-            on_event("tick", None, None)
+        stops, passed_on = [], 0  # interrupts received, and how many were passed to the runs
+
+        def on_signal(signum, frame):
+            stops.append(signum)
+
+        previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            while pending or running:
+                stopping = bool(stops) or INTERRUPTED in codes.values()
+                while pending and free and not stopping:
+                    spec, state, sweep_dir = pending.pop(0)
+                    self._start(spec, state, sweep_dir, free.pop(0), running)
+                    on_event("start", spec, state)
+                for _ in range(len(stops) - passed_on):
+                    for proc in running:
+                        proc.send_signal(signal.SIGINT)
+                passed_on = len(stops)
+                if stopping and not running:
+                    break
+                time.sleep(0.5)
+                for proc in [p for p in running if p.poll() is not None]:
+                    spec, slot, log = running.pop(proc)
+                    log.close()
+                    free.append(slot)
+                    codes[spec] = proc.returncode
+                    on_event("end", spec, proc.returncode)
+                on_event("tick", None, None)
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+        if stops or INTERRUPTED in codes.values():
+            raise KeyboardInterrupt
         return codes
+
+    def _start(self, spec, state, sweep_dir, slot, running):
+        cpu = None if self.cores is None else self.cores[slot % len(self.cores)]
+        log = open(log_path(spec, sweep_dir), "a")
+        proc = subprocess.Popen(command(spec, sweep_dir, state, cpu), stdout=log, stderr=subprocess.STDOUT,
+                                env=_child_env(), start_new_session=True)
+        running[proc] = (spec, slot, log)
 
 
 class RayBackend:
@@ -226,7 +256,8 @@ class RayBackend:
 # ---------------------------------------------------------------------------------- the sweep
 
 def run_sweep(specs: list[RunSpec], sweep_dir: Path, backend, progress: bool = True) -> dict:
-    """Advance every run of the sweep; returns {'done': [...], 'failed': [(spec, code, log)]}."""
+    """Advance every run of the sweep; returns {'done': [...], 'failed': [(spec, code, log)],
+    'skipped': [...], 'interrupted': [...]} ('stopped': True if the sweep was stopped early)."""
     sweep_dir = Path(sweep_dir)
     sweep_dir.mkdir(parents=True, exist_ok=True)
     _record(sweep_dir, specs)
@@ -234,7 +265,7 @@ def run_sweep(specs: list[RunSpec], sweep_dir: Path, backend, progress: bool = T
     todo = [(spec, states[spec], sweep_dir) for spec in specs if states[spec] != "done"]
     already = [spec for spec in specs if states[spec] == "done"]
     display = SweepProgress(len(specs), len(already), enabled=progress)
-    failed, finished = [], list(already)
+    failed, finished, interrupted = [], list(already), []
 
     def on_event(kind, spec, info):
         if kind == "start":
@@ -242,16 +273,23 @@ def run_sweep(specs: list[RunSpec], sweep_dir: Path, backend, progress: bool = T
         elif kind == "end":
             if info == 0:
                 finished.append(spec)
+            elif info == INTERRUPTED:
+                interrupted.append(spec)
+                display.note(f"run {spec.relpath} interrupted; it continues from its checkpoint next time")
             else:
                 failed.append((spec, info, log_path(spec, sweep_dir)))
                 display.note(f"run {spec.relpath} failed (exit {info}); see {log_path(spec, sweep_dir)}")
             display.ended(info == 0)
         display.show()
 
-    if todo:
-        backend.run(todo, on_event)
+    stopped = False
+    try:
+        if todo:
+            backend.run(todo, on_event)
+    except KeyboardInterrupt:
+        stopped = True
     display.close()
-    return {"done": finished, "failed": failed, "skipped": already}
+    return {"done": finished, "failed": failed, "skipped": already, "interrupted": interrupted, "stopped": stopped}
 
 
 def _record(sweep_dir: Path, specs: list[RunSpec]) -> None:
