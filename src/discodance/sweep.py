@@ -22,6 +22,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -178,7 +179,10 @@ class LocalBackend:
         def on_signal(signum, frame):
             stops.append(signum)
 
-        previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+        # handlers can only be set from the main thread; elsewhere the runs keep the terminal's signals
+        self.own_signals = threading.current_thread() is threading.main_thread()
+        signals = (signal.SIGINT, signal.SIGTERM) if self.own_signals else ()
+        previous = {sig: signal.signal(sig, on_signal) for sig in signals}
         try:
             while pending or running:
                 stopping = bool(stops) or INTERRUPTED in codes.values()
@@ -193,13 +197,7 @@ class LocalBackend:
                 if stopping and not running:
                     break
                 time.sleep(0.5)
-                for proc in [p for p in running if p.poll() is not None]:
-                    spec, slot, log = running.pop(proc)
-                    log.close()
-                    free.append(slot)
-                    codes[spec] = proc.returncode
-                    on_event("end", spec, proc.returncode)
-                on_event("tick", None, None)
+                self._collect_ended(running, free, codes, on_event)
         finally:
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
@@ -211,8 +209,18 @@ class LocalBackend:
         cpu = None if self.cores is None else self.cores[slot % len(self.cores)]
         log = open(log_path(spec, sweep_dir), "a")
         proc = subprocess.Popen(command(spec, sweep_dir, state, cpu), stdout=log, stderr=subprocess.STDOUT,
-                                env=_child_env(), start_new_session=True)
+                                env=_child_env(), start_new_session=self.own_signals)
         running[proc] = (spec, slot, log)
+
+    @staticmethod
+    def _collect_ended(running, free, codes, on_event):
+        for proc in [p for p in running if p.poll() is not None]:
+            spec, slot, log = running.pop(proc)
+            log.close()
+            free.append(slot)
+            codes[spec] = proc.returncode
+            on_event("end", spec, proc.returncode)
+        on_event("tick", None, None)
 
 
 class RayBackend:
