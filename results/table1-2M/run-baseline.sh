@@ -7,8 +7,9 @@
 #     S first, alone (45-50 min); W and Y ~2.5 h each on a slower machine, over two sessions.
 #     Empty left out: APS covers 100.0 ± 0.0 of it at 200k (results/tables-full).
 #   bash results/table1-2M/run-baseline.sh upside 0:maze/y 1:maze/w
-#     In progress (stopped near 1M): at 200k UPSIDE's tree has 3-4 skills and covers far less
-#     than the paper's UPSIDE; this tests whether the gap is budget.
+#   bash results/table1-2M/run-baseline.sh upside 0:maze/s 1:maze/empty
+#     At 200k UPSIDE's tree has 3-4 skills and covers far less than the paper's UPSIDE; these
+#     tested whether the gap is budget (it is). Y and W over two sessions, ~1.5 h in all.
 set -e
 method=$1; shift
 for pair in "$@"; do
