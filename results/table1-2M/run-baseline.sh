@@ -10,6 +10,8 @@
 #   bash results/table1-2M/run-baseline.sh upside 0:maze/s 1:maze/empty
 #     At 200k UPSIDE's tree has 3-4 skills and covers far less than the paper's UPSIDE; these
 #     tested whether the gap is budget (it is). Y and W over two sessions, ~1.5 h in all.
+#   bash results/table1-2M/run-baseline.sh smm 0:maze/y 1:maze/w
+#     Started; stopped at ~110k (SIGTERM to the sweeps, checkpointed); ~7k env steps/min early.
 set -e
 method=$1; shift
 for pair in "$@"; do
