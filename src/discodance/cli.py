@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from discodance.errors import CheckpointError, DiscoDanceError
+from discodance.errors import EXIT_INTERRUPTED, CheckpointError, DiscoDanceError
 
 _TRAIN_DEFAULTS = {"env": "maze/bottleneck", "method": "disco-dance"}
 
@@ -199,7 +199,7 @@ def cmd_sweep(args) -> int:
     if result["stopped"]:
         print(f"sweep interrupted: {len(result['interrupted'])} running run(s) stopped, each at its last "
               f"checkpoint; run the same command again to go on")
-        return 130
+        return EXIT_INTERRUPTED
     return 1 if result["failed"] else 0
 
 
@@ -319,7 +319,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("discodance: interrupted; completed work is in the last checkpoint "
               "(continue with `discodance train --resume DIR`)", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -1,6 +1,9 @@
 """The errors discodance raises for bad input. The CLI prints them as one line and exits non-zero."""
 
 
+EXIT_INTERRUPTED = 130  # the exit code of a command stopped by Ctrl-C (after its checkpoint)
+
+
 class DiscoDanceError(Exception):
     """Base class: a problem the user can fix; the message names it and the way out."""
 

@@ -26,12 +26,11 @@ import threading
 import time
 from pathlib import Path
 
-from discodance.errors import ConfigError
+from discodance.errors import EXIT_INTERRUPTED as INTERRUPTED, ConfigError
 from discodance.presets import describe_settings, resolve, settings_changed, split_method, variant_settings
 from discodance.train.config import apply_overrides
 
 SWEEP_FILE = "sweep.json"
-INTERRUPTED = 130  # the exit code of a run stopped by Ctrl-C (after its checkpoint)
 
 
 @dataclasses.dataclass(frozen=True)
