@@ -42,6 +42,14 @@ def test_train_eval_plot(tmp_path, tiny, capsys):
     assert "coverage" in capsys.readouterr().out
     assert main(["eval", str(run)]) == 0
     assert "+-" in capsys.readouterr().out
+    # another protocol goes elsewhere: the run's own eval.json (its table cell) is kept
+    result = (run / "eval.json").read_bytes()
+    assert main(["eval", str(run), "--deterministic", "--out", str(tmp_path / "mean-action")]) == 0
+    assert (run / "eval.json").read_bytes() == result
+    assert json.loads((tmp_path / "mean-action" / "eval.json").read_text())["deterministic"] is True
+    assert (tmp_path / "mean-action" / "rollouts.npz").exists()
+    assert main(["eval", str(run), "--out", str(run / "eval.json")]) == 2
+    assert "is a file" in capsys.readouterr().err
     assert main(["plot", str(run)]) == 0
     assert (run / "skills.png").stat().st_size > 10_000 and (run / "coverage.png").exists()
     # a finished run can be extended: only its budget may change

@@ -91,10 +91,14 @@ def cmd_eval(args) -> int:
                    "eval_deterministic": args.deterministic or run.cfg.eval_deterministic}
         run.cfg = run.cfg.replace(**changes)
         run.engine = make_engine(run.cfg, run.env)
+    out = run.dir if args.out is None else args.out
+    if out.exists() and not out.is_dir():
+        raise DiscoDanceError(f"--out {out} is a file; give a folder for its eval.json and rollouts.npz")
     state, meta = load_state(run)
-    summary = write_eval(run, state, evaluate(run, state, meta["chunk"]))
+    out.mkdir(parents=True, exist_ok=True)
+    summary = write_eval(run, state, evaluate(run, state, meta["chunk"]), out)
     _print_summary(summary)
-    print(f"wrote {run.dir / 'eval.json'}")
+    print(f"wrote {out / 'eval.json'}")
     return 0
 
 
@@ -263,10 +267,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--list-settings", action="store_true", help="list every setting with its default and meaning")
     p.set_defaults(fn=cmd_train)
 
-    p = sub.add_parser("eval", help="coverage per seed, mean +- std, written to DIR/eval.json")
+    p = sub.add_parser("eval", help="coverage per seed, mean +- std, written to DIR/eval.json (or --out FOLDER)")
     p.add_argument("run_dir", type=Path)
     p.add_argument("--episodes", type=int, help="rollouts per skill (default: the run's eval_episodes)")
     p.add_argument("--deterministic", action="store_true", help="act with the policy mean")
+    p.add_argument("--out", type=Path, metavar="FOLDER",
+                   help="write eval.json and rollouts.npz here instead of into the run (whose eval.json "
+                        "is its result, read by `discodance table`)")
     p.set_defaults(fn=cmd_eval)
 
     p = sub.add_parser("plot", help="skills figure and coverage curve as PNG; several runs: one joint curve")

@@ -225,10 +225,12 @@ class Trainer:
         return write_eval(self.run, self.state, evaluate(self.run, self.state, self.chunk))
 
 
-def write_eval(run: Run, state, result: dict) -> dict:
+def write_eval(run: Run, state, result: dict, out: Path | None = None) -> dict:
     """Write ``eval.json`` (coverage per seed, mean and std) and the rollouts behind it
-    (``rollouts.npz``, for figures without the checkpoint); return the summary."""
-    save_rollouts(run, skill_rollouts(run, state, result))
+    (``rollouts.npz``, for figures without the checkpoint) into ``out`` (default: the run
+    directory, whose eval.json is the run's result); return the summary."""
+    out = Path(out or run.dir)
+    save_rollouts(out, skill_rollouts(run, state, result))
     cov = np.asarray(result["coverage"], float)
     summary = {
         "env": run.cfg.env, "method": run.cfg.method,
@@ -239,7 +241,7 @@ def write_eval(run: Run, state, result: dict) -> dict:
         "n_skills": [int(n) for n in np.asarray(result["active"]).sum(-1)],
         "eval_episodes": run.cfg.eval_episodes, "deterministic": run.cfg.eval_deterministic,
     }
-    (run.dir / "eval.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (out / "eval.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
 
 
@@ -251,9 +253,9 @@ def skill_rollouts(run: Run, state, result: dict) -> dict:
             "coverage": np.asarray(result["coverage"], float), "env_steps": np.asarray(state.env_steps)}
 
 
-def save_rollouts(run: Run, rollouts: dict) -> None:
+def save_rollouts(folder: Path, rollouts: dict) -> None:
     # float16 positions halve the file; they are drawn, never measured (coverage is in eval.json)
-    np.savez_compressed(run.dir / ROLLOUTS, **{**rollouts, "positions": rollouts["positions"].astype(np.float16)})
+    np.savez_compressed(folder / ROLLOUTS, **{**rollouts, "positions": rollouts["positions"].astype(np.float16)})
 
 
 def load_rollouts(run: Run) -> dict:
