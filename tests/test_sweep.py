@@ -185,6 +185,7 @@ def fake_run(root, env, method, variant, coverage, steps, first_seed=0, **settin
     (run / "config.json").write_text(json.dumps(config))
     seeds = list(range(first_seed, first_seed + len(coverage)))
     (run / "eval.json").write_text(json.dumps({"seeds": seeds, "coverage": coverage, "env_steps": [steps] * len(coverage)}))
+    return run
 
 
 def test_table_cells_means_bold_and_marks(tmp_path):
@@ -214,15 +215,20 @@ def test_table_keeps_runs_with_changed_settings_out_of_the_preset_cell(tmp_path)
     fake_run(tmp_path, "maze/s", "disco-dance", "", [80.0, 90.0], 2_000_000, first_seed=5, skills=10)
     fake_run(tmp_path, "maze/s", "disco-dance", "release", [70.0], 2_000_000)
     fake_run(tmp_path, "maze/y", "diayn", "", [50.0], 2_000_000)
+    mean_action = fake_run(tmp_path, "maze/s", "disco-dance", "", [95.0], 2_000_000, first_seed=9)
+    summary = json.loads((mean_action / "eval.json").read_text())  # re-evaluated in place, another protocol
+    (mean_action / "eval.json").write_text(json.dumps({**summary, "deterministic": True, "eval_episodes": 5}))
     cells = tables.collect(tmp_path)
     assert cells[("s", "disco-dance")].coverage == [60.0, 62.0]
+    assert cells[("s", "disco-dance (eval_deterministic=True)")].coverage == [95.0]
     assert cells[("s", "disco-dance (skills=10)")].coverage == [80.0, 90.0]
     assert "**61.0 ± 1.4** [2]" in tables.table1(cells) and "85.0 ± 7.1" not in tables.table1(cells)
     md = tables.others(cells)
     rows = {line.split(" | ")[0].strip("| "): line for line in md.splitlines()[2:]}
     assert md.splitlines()[0] == "| method | S |"  # only the mazes these runs are on; ours only
-    assert set(rows) == {"disco-dance (skills=10)", "disco-dance+release"}
-    assert "**85.0 ± 7.1** [2]" in rows["disco-dance (skills=10)"] and "70.0 ± 0.0 [1]" in rows["disco-dance+release"]
+    assert set(rows) == {"disco-dance (skills=10)", "disco-dance+release", "disco-dance (eval_deterministic=True)"}
+    assert "85.0 ± 7.1 [2]" in rows["disco-dance (skills=10)"] and "70.0 ± 0.0 [1]" in rows["disco-dance+release"]
+    assert "**95.0 ± 0.0** [1]" in rows["disco-dance (eval_deterministic=True)"]
     assert "\\begin{tabular}{lr}" in tables.others(cells, latex=True)
     assert tables.others({key: cells[key] for key in [("s", "disco-dance"), ("y", "diayn")]}) is None
 

@@ -4,7 +4,9 @@
 A cell is the mean +- sample std of the final coverage over every seed of the cell's runs.
 The best mean of a column is bold (ties: all of them). A cell is marked when it has no runs
 (-), when its runs stopped short of the paper's budget (dagger, with their env steps), and with
-its seed count. ``collect(..., at=N)`` reads every run at one budget N from its coverage.csv.
+its seed count. Runs with settings other than their preset's, or evaluated under another
+protocol, are cells of their own. ``collect(..., at=N)`` reads every run at one budget N from
+its coverage.csv.
 """
 
 from __future__ import annotations
@@ -66,6 +68,7 @@ def collect(sweep_dir: Path, at: int | None = None) -> dict[tuple[str, str], Cel
         config = json.loads((path.parent / "config.json").read_text())
         if at is None:
             summary = json.loads(path.read_text())
+            config = {**config, **_protocol(summary)}
             seeds = summary.get("seeds") or range(config.get("seed", 0), config.get("seed", 0) + len(summary["coverage"]))
             chosen = {seed: (steps, cov, steps) for seed, steps, cov in zip(seeds, summary["env_steps"], summary["coverage"])}
         else:
@@ -77,6 +80,13 @@ def collect(sweep_dir: Path, at: int | None = None) -> dict[tuple[str, str], Cel
         for seed, (steps, coverage, reach) in chosen.items():
             cell.add(seed, steps, coverage, reach)
     return cells
+
+
+def _protocol(summary: dict) -> dict:
+    """How an eval.json was evaluated, as settings: a run re-evaluated in place under another
+    protocol (``discodance eval RUN --deterministic``) gets its own row, as any changed setting."""
+    keys = {"deterministic": "eval_deterministic", "eval_episodes": "eval_episodes"}
+    return {setting: summary[key] for key, setting in keys.items() if key in summary}
 
 
 def best_means(cells: dict, rows, columns) -> set[tuple[str, str]]:
