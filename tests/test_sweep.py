@@ -1,6 +1,7 @@
 """Sweeps (expansion, skip, resume, failures; local processes and Ray) and the paper's tables."""
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -138,12 +139,19 @@ def test_local_sweep_skips_resumes_extends_and_reports_failures(tmp_path, capsys
 
 
 @pytest.mark.slow
-def test_stopping_a_local_sweep_checkpoints_the_running_run_and_starts_no_more(tmp_path):
+@pytest.mark.parametrize("backend", ["local", "ray"])
+def test_stopping_a_sweep_checkpoints_the_running_run_and_starts_no_more(tmp_path, backend):
+    """Local: SIGTERM to the sweep, as a job scheduler sends. Ray: Ctrl-C in the terminal, which
+    reaches the whole process group (driver and the local Ray instance); the run must still get
+    exactly one interrupt, through the driver's stop file."""
+    if backend == "ray":
+        pytest.importorskip("ray")
     out = tmp_path / "sweep"
     cmd = [sys.executable, "-m", "discodance.cli", "sweep", "--methods", "diayn", "--envs", "maze/y", "--seeds", "2",
-           "--seeds-per-run", "1", "--workers", "1", "--steps", "10000000", "--out", str(out), "--no-progress"]
+           "--seeds-per-run", "1", "--workers", "1", "--steps", "10000000", "--out", str(out), "--no-progress",
+           "--backend", backend]
     proc = subprocess.Popen(cmd + [x for s in TINY for x in ("--set", s)], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
     first, second = out / "maze-y/diayn/seeds-0-0", out / "maze-y/diayn/seeds-1-1"
     deadline = time.time() + 600
     while not (first / "checkpoint.npz").exists():
@@ -151,16 +159,21 @@ def test_stopping_a_local_sweep_checkpoints_the_running_run_and_starts_no_more(t
         time.sleep(0.5)
     time.sleep(1)  # let the first checkpoint's write finish
     before = (first / "checkpoint.npz").stat().st_mtime
-    proc.send_signal(signal.SIGTERM)
+    if backend == "local":
+        proc.send_signal(signal.SIGTERM)
+    else:
+        os.killpg(proc.pid, signal.SIGINT)
     text = proc.communicate(timeout=300)[0]
     assert proc.returncode == 130, text
     assert "sweep interrupted: 1 running run(s) stopped" in text
     # the run got one interrupt, wrote a checkpoint at the end of its chunk, and ended before the sweep did
     log = (out / "maze-y/diayn/seeds-0-0.log").read_text()
     assert "finishing this chunk and writing a checkpoint" in log and "discodance: interrupted" in log
+    assert log.count("finishing this chunk") == 1  # one interrupt, not two
     assert (first / "checkpoint.npz").stat().st_mtime > before
     assert sweep.run_state(first) == "resume"
     assert not second.exists()  # the pending run was never started
+    assert not list(out.glob(".stop-*"))  # the Ray driver's stop file is cleaned up
 
 
 @pytest.mark.slow

@@ -15,6 +15,7 @@ system every worker sees.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import os
@@ -24,6 +25,7 @@ import subprocess
 import sys
 import threading
 import time
+import uuid
 from pathlib import Path
 
 from discodance.errors import EXIT_INTERRUPTED as INTERRUPTED, ConfigError
@@ -173,16 +175,10 @@ class LocalBackend:
         have stopped, if the sweep or one of its runs was interrupted."""
         pending, running, codes = list(jobs), {}, {}
         free = list(range(self.workers))
-        stops, passed_on = [], 0  # interrupts received, and how many were passed to the runs
-
-        def on_signal(signum, frame):
-            stops.append(signum)
-
+        passed_on = 0  # how many of the sweep's interrupts were passed to the runs
         # handlers can only be set from the main thread; elsewhere the runs keep the terminal's signals
         self.own_signals = threading.current_thread() is threading.main_thread()
-        signals = (signal.SIGINT, signal.SIGTERM) if self.own_signals else ()
-        previous = {sig: signal.signal(sig, on_signal) for sig in signals}
-        try:
+        with _stop_requests() as stops:
             while pending or running:
                 stopping = bool(stops) or INTERRUPTED in codes.values()
                 while pending and free and not stopping:
@@ -197,9 +193,6 @@ class LocalBackend:
                     break
                 time.sleep(0.5)
                 self._collect_ended(running, free, codes, on_event)
-        finally:
-            for sig, handler in previous.items():
-                signal.signal(sig, handler)
         if stops or INTERRUPTED in codes.values():
             raise KeyboardInterrupt
         return codes
@@ -223,7 +216,13 @@ class LocalBackend:
 
 
 class RayBackend:
-    """Each run a Ray task (one CPU, and a GPU when the cluster has them)."""
+    """Each run a Ray task (one CPU, and a GPU when the cluster has them).
+
+    Stopping: as on the local backend, Ctrl-C or SIGTERM to the sweep passes one interrupt to
+    every running run, which checkpoints and exits, and runs not yet begun are not begun. A
+    cluster's nodes do not see the driver's signals, so the driver counts its interrupts into
+    a stop file in the sweep directory (on the file system every node shares), which each task
+    watches and passes on to its run as SIGINT."""
 
     def __init__(self, address: str | None = None, workers: int | None = None):
         try:
@@ -237,27 +236,96 @@ class RayBackend:
         self.gpus = 1 if ray.cluster_resources().get("GPU", 0) >= 1 else 0
 
     def run(self, jobs, on_event):
-        ray = self.ray
-
-        @ray.remote(num_cpus=1, num_gpus=self.gpus)
-        def advance(cmd, log):
-            cmd = [sys.executable] + cmd[1:]  # the worker's own Python
-            with open(log, "a") as f:
-                return subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT).returncode
-
+        """As ``LocalBackend.run``; a run stopped before it began ends with the event "withdrawn"."""
+        ray, jobs = self.ray, list(jobs)
+        advance = ray.remote(num_cpus=1, num_gpus=self.gpus)(_advance_as_ray_task)
+        stop_file = Path(jobs[0][2]) / f".stop-{uuid.uuid4().hex}"  # one per sweep: sweeps may share a folder
         futures = {}
         for spec, state, sweep_dir in jobs:
-            futures[advance.remote(command(spec, sweep_dir, state), str(log_path(spec, sweep_dir)))] = spec
+            log = str(log_path(spec, sweep_dir))
+            futures[advance.remote(command(spec, sweep_dir, state), log, str(stop_file))] = (spec, log)
             on_event("start", spec, state)
         codes = {}
-        while futures:
-            done, _ = ray.wait(list(futures), timeout=1.0)
-            for ref in done:
-                spec = futures.pop(ref)
-                codes[spec] = ray.get(ref)
-                on_event("end", spec, codes[spec])
-            on_event("tick", None, None)
+        try:
+            with _stop_requests() as stops:
+                while futures:
+                    if stops and _interrupts_asked(stop_file) < len(stops):
+                        _write_atomically(stop_file, str(len(stops)))
+                    done, _ = ray.wait(list(futures), timeout=1.0)
+                    for ref in done:
+                        spec, log = futures.pop(ref)
+                        codes[spec] = self._exit_code(ref, log)
+                        on_event("withdrawn" if codes[spec] is None else "end", spec, codes[spec])
+                    on_event("tick", None, None)
+        finally:
+            stop_file.unlink(missing_ok=True)
+        if stops or INTERRUPTED in codes.values():
+            raise KeyboardInterrupt
         return codes
+
+    def _exit_code(self, ref, log):
+        """The run's exit code; a task Ray itself lost (a dead node, a killed worker) is a failure,
+        with Ray's reason appended to the run's log."""
+        try:
+            return self.ray.get(ref)
+        except self.ray.exceptions.RayError as error:
+            with open(log, "a") as f:
+                f.write(f"\ndiscodance sweep: the Ray task of this run failed: {error}\n")
+            return 1
+
+
+def _advance_as_ray_task(cmd: list[str], log: str, stop_file: str) -> int | None:
+    """One run as a child process of a Ray task; the child gets one SIGINT for every interrupt the
+    sweep's driver has counted into ``stop_file``. None: the sweep was stopped before it began."""
+    if _interrupts_asked(stop_file):
+        return None
+    with open(log, "a") as f:
+        # its own session: a terminal's Ctrl-C reaches the run only through the driver, once
+        proc = subprocess.Popen([sys.executable] + cmd[1:], stdout=f, stderr=subprocess.STDOUT,
+                                env=_child_env(), start_new_session=True)
+        passed_on = 0
+        try:
+            while True:
+                try:
+                    return proc.wait(timeout=1.0)
+                except subprocess.TimeoutExpired:
+                    asked = _interrupts_asked(stop_file)
+                    for _ in range(asked - passed_on):
+                        proc.send_signal(signal.SIGINT)
+                    passed_on = max(passed_on, asked)
+        except BaseException:  # the task cancelled (ray.cancel): the run still checkpoints first
+            proc.send_signal(signal.SIGINT)
+            proc.wait()
+            raise
+
+
+def _interrupts_asked(stop_file) -> int:
+    try:
+        return int(Path(stop_file).read_text())
+    except (FileNotFoundError, ValueError):
+        return 0
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    """Readers on other nodes see the old text or the new, never half of it."""
+    part = path.with_name(path.name + ".part")
+    part.write_text(text)
+    part.replace(path)
+
+
+@contextlib.contextmanager
+def _stop_requests():
+    """The sweep's Ctrl-C and SIGTERM, counted into the list yielded instead of raised. Handlers
+    can only be set from the main thread; elsewhere the list stays empty."""
+    stops = []
+    own = threading.current_thread() is threading.main_thread()
+    signals = (signal.SIGINT, signal.SIGTERM) if own else ()
+    previous = {sig: signal.signal(sig, lambda signum, frame: stops.append(signum)) for sig in signals}
+    try:
+        yield stops
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 # ---------------------------------------------------------------------------------- the sweep
@@ -287,6 +355,8 @@ def run_sweep(specs: list[RunSpec], sweep_dir: Path, backend, progress: bool = T
                 failed.append((spec, info, log_path(spec, sweep_dir)))
                 display.note(f"run {spec.relpath} failed (exit {info}); see {log_path(spec, sweep_dir)}")
             display.ended(info == 0)
+        elif kind == "withdrawn":  # queued on Ray, and the sweep was stopped before it began
+            display.withdrawn()
         display.show()
 
     stopped = False
@@ -336,6 +406,9 @@ class SweepProgress:
         self.done += ok
         self.failed += not ok
         self.finished_here += 1
+
+    def withdrawn(self):
+        self.running -= 1
 
     def note(self, text: str):
         if self.enabled:

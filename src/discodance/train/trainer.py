@@ -155,6 +155,9 @@ class Trainer:
         """Train to the budget; returns the final evaluation."""
         display = Progress(self.cfg, enabled=progress)
         previous = signal.signal(signal.SIGINT, self._on_interrupt)
+        # a launcher may have blocked SIGINT, and children inherit the mask (Ray's workers do)
+        if hasattr(signal, "pthread_sigmask"):  # not on Windows
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
         try:
             while not self.done():
                 self._train_chunk()
