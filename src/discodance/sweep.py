@@ -236,9 +236,11 @@ class RayBackend:
         self.gpus = 1 if ray.cluster_resources().get("GPU", 0) >= 1 else 0
 
     def run(self, jobs, on_event):
-        """As ``LocalBackend.run``; a run stopped before it began ends with the event "withdrawn"."""
+        """As ``LocalBackend.run``; a run stopped before it began ends with the event "withdrawn"
+        and the code None."""
         ray, jobs = self.ray, list(jobs)
-        advance = ray.remote(num_cpus=1, num_gpus=self.gpus)(_advance_as_ray_task)
+        # no retries: a run that outlived its lost worker would share its folder with the retry
+        advance = ray.remote(num_cpus=1, num_gpus=self.gpus, max_retries=0)(_advance_as_ray_task)
         stop_file = Path(jobs[0][2]) / f".stop-{uuid.uuid4().hex}"  # one per sweep: sweeps may share a folder
         futures = {}
         for spec, state, sweep_dir in jobs:
@@ -293,8 +295,9 @@ def _advance_as_ray_task(cmd: list[str], log: str, stop_file: str) -> int | None
                     for _ in range(asked - passed_on):
                         proc.send_signal(signal.SIGINT)
                     passed_on = max(passed_on, asked)
-        except BaseException:  # the task cancelled (ray.cancel): the run still checkpoints first
-            proc.send_signal(signal.SIGINT)
+        except BaseException:  # the task cancelled or its worker stopped: the run checkpoints first
+            if not passed_on:  # (a second interrupt would stop it without that checkpoint)
+                proc.send_signal(signal.SIGINT)
             proc.wait()
             raise
 
