@@ -25,6 +25,19 @@ def test_evaluations_at_a_budget(tmp_path):
     assert evaluations_at(tmp_path, 200_000) == {0: (200_000, 50.0), 1: (201_500, 55.0)}
 
 
+def test_a_seed_evaluated_again_at_the_same_steps_counts_at_its_last_evaluation(tmp_path):
+    """Seed 0 reached its budget at 200k and was evaluated there twice more while seed 1 went on
+    (UPSIDE's seeds advance by phases): its cell is its last evaluation, as in eval.json, not the
+    lowest of the three."""
+    (tmp_path / "coverage.csv").write_text(
+        "chunk,seed,env_steps,coverage,buckets,reachable\n"
+        "1,0,200000,98.0,98,100\n1,1,150000,50.0,50,100\n"
+        "2,0,200000,95.0,95,100\n2,1,180000,55.0,55,100\n"
+        "3,0,200000,97.0,97,100\n3,1,210000,60.0,60,100\n")
+    assert evaluations_at(tmp_path, 200_000) == {0: (200_000, 97.0), 1: (210_000, 60.0)}
+    assert evaluations_at(tmp_path, 10**9) == {0: (200_000, 97.0), 1: (210_000, 60.0)}
+
+
 def test_mean_and_sample_std():
     mean, std = mean_std([86.0, 70.0, 100.0])
     assert mean == pytest.approx(85.333, abs=1e-3) and std == pytest.approx(15.011, abs=1e-3)

@@ -14,14 +14,18 @@ def evaluations(run_dir: str | Path) -> dict[int, list[tuple[int, float]]]:
     by_seed: dict[int, list[tuple[int, float]]] = {}
     for row in read_table(Path(run_dir) / "coverage.csv"):
         by_seed.setdefault(row["seed"], []).append((row["env_steps"], row["coverage"]))
-    return {seed: sorted(evals) for seed, evals in sorted(by_seed.items())}
+    # by env steps, keeping the training order among evaluations at the same steps
+    return {seed: sorted(evals, key=lambda e: e[0]) for seed, evals in sorted(by_seed.items())}
 
 
 def at_budget(evals: list[tuple[int, float]], steps: int) -> tuple[int, float]:
     """The evaluation for a budget of ``steps`` env steps: the first at or after ``steps`` (a
     run trained for ``steps`` evaluates at the end of the chunk that reaches them), or the last
-    one if the seed never got there."""
-    return next((e for e in evals if e[0] >= steps), evals[-1])
+    one if the seed never got there. A seed evaluated again at the same steps (it reached its
+    budget while the run's other seeds went on) counts at its last evaluation there, as in
+    eval.json."""
+    reached = next((e[0] for e in evals if e[0] >= steps), evals[-1][0])
+    return [e for e in evals if e[0] == reached][-1]
 
 
 def mean_std(values) -> tuple[float, float]:
