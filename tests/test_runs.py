@@ -114,10 +114,11 @@ def test_killed_and_resumed_run_ends_with_the_same_parameters(tmp_path, tiny):
 
     proc = subprocess.Popen(cmd + ["--out", str(killed)], env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
-    deadline = time.time() + 300
+    deadline = time.time() + 900  # generous: compiling is slow on a busy 2-core machine
     while not (killed / "checkpoint.npz").exists() and proc.poll() is None and time.time() < deadline:
         time.sleep(0.05)
     assert proc.poll() is None, "the run finished before it could be killed"
+    assert (killed / "checkpoint.npz").exists(), "no first checkpoint within the deadline"
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     meta = json.loads(bytes(np.load(killed / "checkpoint.npz")["__meta__"]).decode())
