@@ -177,7 +177,7 @@ class LocalBackend:
         free = list(range(self.workers))
         passed_on = 0  # how many of the sweep's interrupts were passed to the runs
         # handlers can only be set from the main thread; elsewhere the runs keep the terminal's signals
-        self.own_signals = threading.current_thread() is threading.main_thread()
+        self.own_signals = _owns_signals()
         with _stop_requests() as stops:
             while pending or running:
                 stopping = bool(stops) or INTERRUPTED in codes.values()
@@ -316,13 +316,16 @@ def _write_atomically(path: Path, text: str) -> None:
     part.replace(path)
 
 
+def _owns_signals() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
 @contextlib.contextmanager
 def _stop_requests():
     """The sweep's Ctrl-C and SIGTERM, counted into the list yielded instead of raised. Handlers
     can only be set from the main thread; elsewhere the list stays empty."""
     stops = []
-    own = threading.current_thread() is threading.main_thread()
-    signals = (signal.SIGINT, signal.SIGTERM) if own else ()
+    signals = (signal.SIGINT, signal.SIGTERM) if _owns_signals() else ()
     previous = {sig: signal.signal(sig, lambda signum, frame: stops.append(signum)) for sig in signals}
     try:
         yield stops
