@@ -11,7 +11,8 @@
 #     At 200k UPSIDE's tree has 3-4 skills and covers far less than the paper's UPSIDE; these
 #     tested whether the gap is budget (it is). Y and W over two sessions, ~1.5 h in all.
 #   bash results/table1-2M/run-baseline.sh smm 0:maze/y 1:maze/w
-#     Started; stopped at ~110k (SIGTERM to the sweeps, checkpointed); ~7k env steps/min early.
+#     Over two sessions so far; stopped at 555k (Y) and 615k (W) with SIGTERM to the sweeps
+#     (checkpointed); ~7k env steps/min per run with both running.
 set -e
 method=$1; shift
 for pair in "$@"; do
