@@ -1,31 +1,52 @@
-"""How spread out a run's skills are at its last evaluation, from its rollouts.npz: per seed,
-the number of distinct maze cells (centred on integer positions) the skills end in, and the
-median distance from each skill's mean terminal position to the guide's. Used to read
-Table 2's ablations (docs/reproduction.md).
+"""How spread out a run's skills are at its last evaluation (its rollouts.npz, or its checkpoint
+evaluated afresh, as `discodance plot` reads them): per seed, the number of distinct maze cells
+(centred on integer positions) the skills end in, and the median distance from each skill's mean
+terminal position to the guide's; and the means over training of the guide reward, skill reward
+and share of guided samples (metrics.csv). Used to read Table 2's ablations
+(docs/reproduction.md).
 
     python results/tools/skill_spread.py RUN_DIR [RUN_DIR ...]
 """
+import csv
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from discodance.errors import CheckpointError
+from discodance.train.trainer import load_rollouts, open_run
 
-def spread(run: Path) -> None:
-    with np.load(run / "rollouts.npz") as data:
-        positions, active, guides = data["positions"], data["active"], data["guides"]
+
+def spread(run_dir: str) -> None:
+    means = training_means(Path(run_dir) / "metrics.csv", ("r_guide", "r_skill", "guided_share"))
+    for seed, values in sorted(means.items()):
+        print(f"{run_dir}  seed {seed}: mean over training " + ", ".join(f"{k} {v:.4f}" for k, v in values.items()))
+    try:
+        rollouts = load_rollouts(open_run(run_dir))
+    except CheckpointError as err:  # a run from before rollouts.npz, its checkpoint gone
+        print(f"{run_dir}: no skill ends to read ({err})")
+        return
+    positions, active, guides = rollouts["positions"], rollouts["active"], rollouts["guides"]
     for seed in range(positions.shape[0]):
         skills = np.flatnonzero(active[seed])
         ends = positions[seed, skills, :, -1, :]                   # (skills, episodes, 2)
         cells = {tuple(c) for c in np.rint(ends.reshape(-1, 2)).astype(int)}
         guide_end = positions[seed, guides[seed], :, -1, :].mean(0)
         distance = np.linalg.norm(ends.mean(1) - guide_end, axis=-1)
-        print(f"{run}  seed {seed}: {len(skills)} skills end in {len(cells)} cells; "
+        print(f"{run_dir}  seed {seed}: {len(skills)} skills end in {len(cells)} cells; "
               f"median distance of a skill's end to the guide's: {np.median(distance):.2f}")
+
+
+def training_means(path: Path, columns) -> dict:
+    """Per seed, the mean of each column over every logged chunk."""
+    rows = list(csv.DictReader(path.open()))
+    seeds = sorted({row["seed"] for row in rows}, key=int)
+    return {int(s): {c: float(np.mean([float(r[c]) for r in rows if r["seed"] == s])) for c in columns}
+            for s in seeds}
 
 
 if __name__ == "__main__":
     if len(sys.argv) < 2:
         sys.exit(__doc__)
     for arg in sys.argv[1:]:
-        spread(Path(arg))
+        spread(arg)
