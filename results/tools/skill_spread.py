@@ -20,7 +20,8 @@ from discodance.train.trainer import load_rollouts, open_run
 def spread(run_dir: str) -> None:
     means = training_means(Path(run_dir) / "metrics.csv", ("r_guide", "r_skill", "guided_share"))
     for seed, values in sorted(means.items()):
-        print(f"{run_dir}  seed {seed}: mean over training " + ", ".join(f"{k} {v:.4f}" for k, v in values.items()))
+        listed = ", ".join(f"{column} {mean:.4f}" for column, mean in values.items())
+        print(f"{run_dir}  seed {seed}: mean over training {listed}")
     try:
         rollouts = load_rollouts(open_run(run_dir))
     except CheckpointError as err:  # a run from before rollouts.npz, its checkpoint gone
