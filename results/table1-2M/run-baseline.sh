@@ -11,8 +11,8 @@
 #     At 200k UPSIDE's tree has 3-4 skills and covers far less than the paper's UPSIDE; these
 #     tested whether the gap is budget (it is). Y and W over two sessions, ~1.5 h in all.
 #   bash results/table1-2M/run-baseline.sh smm 0:maze/y 1:maze/w
-#     Over two sessions so far; stopped at 555k (Y) and 615k (W) with SIGTERM to the sweeps
-#     (checkpointed); ~7k env steps/min per run with both running.
+#     ~90 min in one sitting (~22k env steps/min per run, both running), from zero: the earlier
+#     sessions' partial runs (555k, 615k) had lost their checkpoints with the machine.
 set -e
 method=$1; shift
 for pair in "$@"; do
