@@ -5,7 +5,8 @@
 # from their checkpoints (every 100k, and at Ctrl-C). Runs made with it:
 #   bash results/table1-2M/run-baseline.sh aps 1:maze/s,maze/w 0:maze/y
 #     S first, alone (45-50 min); W and Y ~2.5 h each on a slower machine, over two sessions.
-#     Empty left out: APS covers 100.0 ± 0.0 of it at 200k (results/tables-full).
+#   bash results/table1-2M/run-baseline.sh aps 0:maze/empty
+#     Empty in a later session (~56 min).
 #   bash results/table1-2M/run-baseline.sh upside 0:maze/y 1:maze/w
 #   bash results/table1-2M/run-baseline.sh upside 0:maze/s 1:maze/empty
 #     At 200k UPSIDE's tree has 3-4 skills and covers far less than the paper's UPSIDE; these
