@@ -7,14 +7,20 @@
 # those of ../initial-skills-2M. Cells already evaluated here are skipped.
 set -e
 cd "$(dirname "$0")/../.."
-det() { discodance eval "$1/${3:-seeds-0-2}" --deterministic --out "diagnostics/deterministic-eval/$2"; }
-for cell in maze-y/aps maze-w/aps maze-y/upside maze-w/upside maze-s/upside maze-empty/upside \
-            maze-y/smm maze-w/smm; do
-  [ -f "diagnostics/deterministic-eval/${cell/\//-}/eval.json" ] || det "results/table1-2M/$cell" "${cell/\//-}"
-done
-for cell in maze-w/disco-dance maze-s/disco-dance; do
-  [ -f "diagnostics/deterministic-eval/${cell/\//-}-10-skills/eval.json" ] ||
-    det "diagnostics/initial-skills-2M/$cell" "${cell/\//-}-10-skills"
-done
-[ -f diagnostics/deterministic-eval/maze-w-disco-dance-seeds-3-5/eval.json ] ||
-  det results/table1-2M/maze-w/disco-dance maze-w-disco-dance-seeds-3-5 seeds-3-5
+# RUN_DIR OUT_NAME per line: the run evaluated, and its folder here.
+while read -r run out; do
+  [ -f "diagnostics/deterministic-eval/$out/eval.json" ] ||
+    discodance eval "$run" --deterministic --out "diagnostics/deterministic-eval/$out"
+done <<'CELLS'
+results/table1-2M/maze-y/aps/seeds-0-2 maze-y-aps
+results/table1-2M/maze-w/aps/seeds-0-2 maze-w-aps
+results/table1-2M/maze-y/upside/seeds-0-2 maze-y-upside
+results/table1-2M/maze-w/upside/seeds-0-2 maze-w-upside
+results/table1-2M/maze-s/upside/seeds-0-2 maze-s-upside
+results/table1-2M/maze-empty/upside/seeds-0-2 maze-empty-upside
+results/table1-2M/maze-y/smm/seeds-0-2 maze-y-smm
+results/table1-2M/maze-w/smm/seeds-0-2 maze-w-smm
+diagnostics/initial-skills-2M/maze-w/disco-dance/seeds-0-2 maze-w-disco-dance-10-skills
+diagnostics/initial-skills-2M/maze-s/disco-dance/seeds-0-2 maze-s-disco-dance-10-skills
+results/table1-2M/maze-w/disco-dance/seeds-3-5 maze-w-disco-dance-seeds-3-5
+CELLS

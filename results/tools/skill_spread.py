@@ -7,13 +7,13 @@ and share of guided samples (metrics.csv). Used to read Table 2's ablations
 
     python results/tools/skill_spread.py RUN_DIR [RUN_DIR ...]
 """
-import csv
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from discodance.errors import CheckpointError
+from discodance.train.logger import read_table
 from discodance.train.trainer import load_rollouts, open_run
 
 
@@ -40,11 +40,9 @@ def spread(run_dir: str) -> None:
 
 def training_means(path: Path, columns) -> dict:
     """Per seed, the mean of each column over every logged chunk."""
-    rows = list(csv.DictReader(path.open()))
-    seeds = sorted({row["seed"] for row in rows}, key=int)
-    return {int(s): {c: float(np.mean([float(r[c]) for r in rows if r["seed"] == s])) for c in columns}
-            for s in seeds}
-
+    rows = read_table(path)
+    return {seed: {c: float(np.mean([r[c] for r in rows if r["seed"] == seed])) for c in columns}
+            for seed in sorted({r["seed"] for r in rows})}
 
 if __name__ == "__main__":
     if len(sys.argv) < 2:

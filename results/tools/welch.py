@@ -1,0 +1,30 @@
+"""Welch's t between two cells, from their runs' eval.json (seeds pooled within a side), or
+between a cell and a published mean ± std over n seeds. The t and standard-error figures in
+docs/reproduction.md come from it.
+
+    python results/tools/welch.py RUN_DIR [RUN_DIR ...] -- RUN_DIR [RUN_DIR ...]
+    python results/tools/welch.py RUN_DIR [RUN_DIR ...] -- paper:MEAN,STD,N
+"""
+import json
+import statistics
+import sys
+from pathlib import Path
+
+
+def side(args: list[str]) -> tuple[float, float, int]:
+    """(mean, sample std, n) of one side."""
+    if len(args) == 1 and args[0].startswith("paper:"):
+        mean, std, n = args[0][len("paper:"):].split(",")
+        return float(mean), float(std), int(n)
+    values = [c for run in args for c in json.loads((Path(run) / "eval.json").read_text())["coverage"]]
+    return statistics.mean(values), statistics.stdev(values), len(values)
+
+
+if __name__ == "__main__":
+    if "--" not in sys.argv[2:-1]:
+        sys.exit(__doc__)
+    cut = sys.argv.index("--")
+    (m1, s1, n1), (m2, s2, n2) = side(sys.argv[1:cut]), side(sys.argv[cut + 1:])
+    se = (s1 ** 2 / n1 + s2 ** 2 / n2) ** 0.5
+    print(f"{m1:.2f} ± {s1:.2f} [{n1}] vs {m2:.2f} ± {s2:.2f} [{n2}]: difference {m1 - m2:+.2f}, "
+          f"Welch's t {(m1 - m2) / se:.2f}; in standard errors of the second mean {(m1 - m2) / (s2 / n2 ** 0.5):.2f}")
