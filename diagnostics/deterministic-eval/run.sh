@@ -20,6 +20,7 @@ results/table1-2M/maze-s/upside/seeds-0-2 maze-s-upside
 results/table1-2M/maze-empty/upside/seeds-0-2 maze-empty-upside
 results/table1-2M/maze-y/smm/seeds-0-2 maze-y-smm
 results/table1-2M/maze-w/smm/seeds-0-2 maze-w-smm
+results/table1-2M/maze-s/smm/seeds-0-2 maze-s-smm
 diagnostics/initial-skills-2M/maze-w/disco-dance/seeds-0-2 maze-w-disco-dance-10-skills
 diagnostics/initial-skills-2M/maze-s/disco-dance/seeds-0-2 maze-s-disco-dance-10-skills
 results/table1-2M/maze-w/disco-dance/seeds-3-5 maze-w-disco-dance-seeds-3-5

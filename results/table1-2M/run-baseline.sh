@@ -14,6 +14,8 @@
 #   bash results/table1-2M/run-baseline.sh smm 0:maze/y 1:maze/w
 #     ~90 min in one sitting (~22k env steps/min per run, both running), from zero: the earlier
 #     sessions' partial runs (555k, 615k) had lost their checkpoints with the machine.
+#   bash results/table1-2M/run-baseline.sh smm 0:maze/s 1:maze/empty
+#     ~95 min in a later session (~20k env steps/min per run).
 set -e
 method=$1; shift
 for pair in "$@"; do
