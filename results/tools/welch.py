@@ -26,5 +26,7 @@ if __name__ == "__main__":
     cut = sys.argv.index("--")
     (m1, s1, n1), (m2, s2, n2) = side(sys.argv[1:cut]), side(sys.argv[cut + 1:])
     se = (s1 ** 2 / n1 + s2 ** 2 / n2) ** 0.5
+    # A side whose seeds all agree (e.g. 100.0 three times) has no standard error of its own.
+    in_se2 = f"{(m1 - m2) / (s2 / n2 ** 0.5):.2f}" if s2 > 0 else "undefined (its std is 0)"
     print(f"{m1:.2f} ± {s1:.2f} [{n1}] vs {m2:.2f} ± {s2:.2f} [{n2}]: difference {m1 - m2:+.2f}, "
-          f"Welch's t {(m1 - m2) / se:.2f}; in standard errors of the second mean {(m1 - m2) / (s2 / n2 ** 0.5):.2f}")
+          f"Welch's t {(m1 - m2) / se:.2f}; in standard errors of the second mean {in_se2}")
