@@ -3,7 +3,7 @@
 # of sampled actions (our table, like the release, samples: docs/deviations.md). Each run's own
 # eval.json is kept; the deterministic one goes here. Question: how much of APS's, UPSIDE's and SMM's
 # coverage comes from the randomness of their evaluation rollouts? Of DISCO-DANCE's 2M runs from
-# the paper's 30 skills, only W's seeds 3-5 still had a checkpoint; from the release's 10 skills,
+# the paper's 30 skills, only the seeds-3-5 runs (W, S, Y) still had a checkpoint; from the release's 10 skills,
 # those of ../initial-skills-2M. Cells already evaluated here are skipped.
 set -e
 cd "$(dirname "$0")/../.."
@@ -24,4 +24,6 @@ results/table1-2M/maze-s/smm/seeds-0-2 maze-s-smm
 diagnostics/initial-skills-2M/maze-w/disco-dance/seeds-0-2 maze-w-disco-dance-10-skills
 diagnostics/initial-skills-2M/maze-s/disco-dance/seeds-0-2 maze-s-disco-dance-10-skills
 results/table1-2M/maze-w/disco-dance/seeds-3-5 maze-w-disco-dance-seeds-3-5
+results/table1-2M/maze-s/disco-dance/seeds-3-5 maze-s-disco-dance-seeds-3-5
+results/table1-2M/maze-y/disco-dance/seeds-3-5 maze-y-disco-dance-seeds-3-5
 CELLS
