@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# The 2M runs whose checkpoints were on disk when this ran, evaluated again with the policy mean instead
-# of sampled actions (our table, like the release, samples: docs/deviations.md). Each run's own
-# eval.json is kept; the deterministic one goes here. Question: how much of APS's, UPSIDE's and SMM's
-# coverage comes from the randomness of their evaluation rollouts? Of DISCO-DANCE's 2M runs from
-# the paper's 30 skills, only the seeds-3-5 runs (W, S, Y) still had a checkpoint; from the release's 10 skills,
-# those of ../initial-skills-2M. Cells already evaluated here are skipped.
+# The 2M runs whose checkpoints were on disk when this ran, evaluated again with the policy
+# mean instead of sampled actions (our table, like the release, samples: docs/deviations.md).
+# Each run's own eval.json is kept; the deterministic one goes here. Question: how much of
+# APS's, UPSIDE's and SMM's coverage comes from the randomness of their evaluation rollouts?
+# Of DISCO-DANCE's 2M runs from the paper's 30 skills, only the seeds-3-5 runs (W, S, Y) still
+# had a checkpoint; from the release's 10, those of ../initial-skills-2M. Cells already
+# evaluated here are skipped.
 set -e
 cd "$(dirname "$0")/../.."
 # RUN_DIR OUT_NAME per line: the run evaluated, and its folder here.

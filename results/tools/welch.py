@@ -6,9 +6,10 @@ docs/reproduction.md come from it.
     python results/tools/welch.py RUN_DIR [RUN_DIR ...] -- paper:MEAN,STD,N
 """
 import json
-import statistics
 import sys
 from pathlib import Path
+
+from discodance.eval.summary import mean_std
 
 
 def side(args: list[str]) -> tuple[float, float, int]:
@@ -17,7 +18,7 @@ def side(args: list[str]) -> tuple[float, float, int]:
         mean, std, n = args[0][len("paper:"):].split(",")
         return float(mean), float(std), int(n)
     values = [c for run in args for c in json.loads((Path(run) / "eval.json").read_text())["coverage"]]
-    return statistics.mean(values), statistics.stdev(values), len(values)
+    return (*mean_std(values), len(values))
 
 
 if __name__ == "__main__":
@@ -25,8 +26,8 @@ if __name__ == "__main__":
         sys.exit(__doc__)
     cut = sys.argv.index("--")
     (m1, s1, n1), (m2, s2, n2) = side(sys.argv[1:cut]), side(sys.argv[cut + 1:])
-    se = (s1 ** 2 / n1 + s2 ** 2 / n2) ** 0.5
-    # A side whose seeds all agree (e.g. 100.0 three times) has no standard error of its own.
-    in_se2 = f"{(m1 - m2) / (s2 / n2 ** 0.5):.2f}" if s2 > 0 else "undefined (its std is 0)"
+    # A side whose seeds all agree (e.g. 100.0 three times) has no spread to divide by.
+    ratio = lambda se: f"{(m1 - m2) / se:.2f}" if se > 0 else "undefined (no spread)"
     print(f"{m1:.2f} ± {s1:.2f} [{n1}] vs {m2:.2f} ± {s2:.2f} [{n2}]: difference {m1 - m2:+.2f}, "
-          f"Welch's t {(m1 - m2) / se:.2f}; in standard errors of the second mean {in_se2}")
+          f"Welch's t {ratio((s1 ** 2 / n1 + s2 ** 2 / n2) ** 0.5)}; "
+          f"in standard errors of the second mean {ratio(s2 / n2 ** 0.5)}")
