@@ -44,6 +44,7 @@ def training_means(path: Path, columns) -> dict:
     return {seed: {c: float(np.mean([r[c] for r in rows if r["seed"] == seed])) for c in columns}
             for seed in sorted({r["seed"] for r in rows})}
 
+
 if __name__ == "__main__":
     if len(sys.argv) < 2:
         sys.exit(__doc__)
