@@ -27,4 +27,5 @@ diagnostics/initial-skills-2M/maze-s/disco-dance/seeds-0-2 maze-s-disco-dance-10
 results/table1-2M/maze-w/disco-dance/seeds-3-5 maze-w-disco-dance-seeds-3-5
 results/table1-2M/maze-s/disco-dance/seeds-3-5 maze-s-disco-dance-seeds-3-5
 results/table1-2M/maze-y/disco-dance/seeds-3-5 maze-y-disco-dance-seeds-3-5
+results/bottleneck-5M/maze-bottleneck/upside/seeds-0-2 maze-bottleneck-upside
 CELLS

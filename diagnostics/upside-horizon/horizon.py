@@ -1,0 +1,112 @@
+"""UPSIDE's coverage when each execution is cut to the other methods' episode length.
+
+An UPSIDE node is executed as its ancestors' directed parts and then its own directed and
+diffusing parts: depth x T + H steps (T = H = 5 on the 2D mazes), longer than the maze's
+episode length (30 on the 5x5 mazes, 50 on Bottleneck) once the tree is deeper than 5 or 9.
+Every other method's skill is evaluated for one episode length. This recomputes coverage from
+a run's ``rollouts.npz`` (its last evaluation) with every execution cut to its first
+``episode_length`` steps, so that UPSIDE is measured with the others' horizon.
+
+The rollouts hold each execution as: the start, ``max_depth`` ancestor slots of T steps (a
+node with fewer ancestors stays put in the unused ones, which come after the used ones), then
+the node's own T + H steps. A node's depth is read from that padding: the run of unchanged
+positions before its own part, the shortest over its episodes, in whole slots. Where the run
+directory still has its checkpoint, the depths are checked against the tree stored there.
+The rollouts store positions as float16 (for drawing): on the 5x5 mazes the whole executions
+give the run's own coverage exactly, on Bottleneck (coordinates up to 9.5) 1-2 buckets more
+per seed, points at a wall rounding onto it; compare the two rows with each other.
+
+    python diagnostics/upside-horizon/horizon.py RUN_DIR [RUN_DIR ...]
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from discodance import envs
+from discodance.eval.coverage import reachable_buckets, visited_buckets
+from discodance.eval.summary import mean_std
+
+
+def padded_slots(node_positions: np.ndarray, T: int, own: int) -> int:
+    """Unused ancestor slots of one node, from its episodes (E, steps, 2)."""
+    ancestors = node_positions[:, 1:-own]  # the ancestor slots, after the start
+    before = node_positions[:, :-own]
+    still = np.all(ancestors == before[:, :-1], axis=-1)  # step j left the position unchanged
+    # trailing run of unchanged steps per episode; a real step that happens not to move can
+    # only lengthen it, so the shortest over the episodes, in whole slots, is the padding
+    trailing = [len(s) - (np.flatnonzero(~s).max() + 1 if (~s).any() else 0) for s in still]
+    return min(trailing) // T
+
+
+def cut_executions(positions: np.ndarray, active: np.ndarray, T: int, own: int, max_depth: int,
+                   horizon: int | None):
+    """Each active node's executions without padding, cut to ``horizon`` steps; and depths."""
+    cut, depths = [], []
+    for node in np.flatnonzero(active):
+        p = positions[node].astype(np.float32)
+        depth = max_depth - padded_slots(p, T, own) + 1  # ancestors + the node itself
+        used = 1 + (depth - 1) * T
+        real = np.concatenate([p[:, :used], p[:, -own:]], axis=1)  # (E, 1 + depth*T + H, 2)
+        cut.append(real if horizon is None else real[:, :horizon + 1])
+        depths.append(depth)
+    return cut, np.asarray(depths)
+
+
+def stored_depths(run_dir: Path):
+    """(depth, active) of every seed's tree from the run's checkpoint, or None without one."""
+    checkpoint = run_dir / "checkpoint.npz"
+    if not checkpoint.exists():
+        return None
+    z = np.load(checkpoint)
+    return z[".tree.depth"], z[".skills.active"]
+
+
+def main(run_dirs: list[str]) -> None:
+    for run in map(Path, run_dirs):
+        cfg = json.loads((run / "config.json").read_text())
+        rollouts = np.load(run / "rollouts.npz")
+        env = envs.make(cfg["env"])
+        T, own, max_depth = cfg["upside_T"], cfg["upside_T"] + cfg["upside_H"], cfg["upside_max_depth"]
+        stored = stored_depths(run)
+        full, cut, longest = [], [], []
+        for seed in range(rollouts["positions"].shape[0]):
+            positions, active = rollouts["positions"][seed], rollouts["active"][seed]
+            whole, depths = cut_executions(positions, active, T, own, max_depth, None)
+            short, _ = cut_executions(positions, active, T, own, max_depth, env.episode_length)
+            if stored is not None:
+                truth = stored[0][seed][stored[1][seed]]
+                if not np.array_equal(np.sort(truth), np.sort(depths)):
+                    sys.exit(f"{run}, seed {seed}: depths read from the padding {sorted(depths)} differ from "
+                             f"the checkpoint's {sorted(truth)}; this diagnostic cannot cut these rollouts")
+            full.append(union_coverage(env, whole))
+            cut.append(union_coverage(env, short))
+            longest.append(int(depths.max()) * T + cfg["upside_H"])
+        print(f"{run}: {cfg['env']}, episode length {env.episode_length}")
+        print(f"  longest execution per seed (steps): {longest}")
+        print(f"  coverage, whole executions:   {_fmt(full)}   (the run's own: {_fmt(rollouts['coverage'])})")
+        print(f"  coverage, cut to {env.episode_length} steps: {_fmt(cut)}")
+        if stored is not None:
+            print("  depths read from the padding match the checkpoint's tree")
+
+
+def union_coverage(env, executions) -> float:
+    """Coverage of executions of different lengths: the union of each node's buckets."""
+    reach = reachable_buckets(env)
+    visited = np.zeros_like(reach)
+    for node_executions in executions:
+        visited |= visited_buckets(env, node_executions)
+    return 100.0 * (visited & reach).sum() / reach.sum()
+
+
+def _fmt(values) -> str:
+    mean, std = mean_std([float(v) for v in values])
+    return f"{mean:.1f} ± {std:.1f} ({', '.join(f'{float(v):.1f}' for v in values)})"
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

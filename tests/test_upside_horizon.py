@@ -1,0 +1,40 @@
+"""The UPSIDE horizon diagnostic reads a node's depth from its padded execution and cuts it."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+
+_PATH = Path(__file__).parents[1] / "diagnostics" / "upside-horizon" / "horizon.py"
+_spec = importlib.util.spec_from_file_location("horizon", _PATH)
+horizon = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(horizon)
+
+T, OWN, MAX_DEPTH = 5, 10, 4  # 4 ancestor slots of 5 steps, then 10 own steps
+
+
+def execution(rng, depth, still_steps=0):
+    """start, (depth - 1) used ancestor slots, padding at the last position, own part; the
+    last ``still_steps`` real ancestor steps do not move (an agent stuck at a wall)."""
+    used = np.cumsum(rng.uniform(-1, 1, (1 + (depth - 1) * T, 2)), axis=0)
+    if still_steps:
+        used[-still_steps:] = used[-still_steps - 1]
+    padding = np.repeat(used[-1:], (MAX_DEPTH - depth + 1) * T, axis=0)
+    own = used[-1] + np.cumsum(rng.uniform(-1, 1, (OWN, 2)), axis=0)
+    padded, real = (np.concatenate(p).astype(np.float32) for p in ((used, padding, own), (used, own)))
+    return padded, real  # float32, as the rollouts are read
+
+
+def test_depth_from_padding_and_cut_to_the_horizon():
+    rng = np.random.default_rng(0)
+    runs = [execution(rng, 3), execution(rng, 3, still_steps=T)]  # node 0: two episodes
+    root_child = [execution(rng, 1)]                                     # node 1: no ancestors
+    positions = np.stack([np.stack([r[0] for r in runs]), np.stack([root_child[0][0]] * 2)])
+    active = np.array([True, True])
+    whole, depths = horizon.cut_executions(positions, active, T, OWN, MAX_DEPTH, None)
+    assert list(depths) == [3, 1]
+    np.testing.assert_array_equal(whole[0][0], runs[0][1])  # padding removed: 1 + 2*5 + 10 positions
+    assert whole[1].shape == (2, 1 + OWN, 2)
+    cut, _ = horizon.cut_executions(positions, active, T, OWN, MAX_DEPTH, 12)
+    np.testing.assert_array_equal(cut[0][1], runs[1][1][:13])  # the first 12 steps: ancestors, 2 own
+    assert cut[1].shape == (2, 1 + OWN, 2)  # shorter than the horizon: kept whole
