@@ -30,11 +30,11 @@ def test_depth_from_padding_and_cut_to_the_horizon():
     runs = [execution(rng, 3), execution(rng, 3, still_steps=T)]  # node 0: two episodes
     root_child = [execution(rng, 1)]                                     # node 1: no ancestors
     positions = np.stack([np.stack([r[0] for r in runs]), np.stack([root_child[0][0]] * 2)])
-    active = np.array([True, True])
-    whole, depths = horizon.cut_executions(positions, active, T, OWN, MAX_DEPTH, None)
-    assert list(depths) == [3, 1]
-    np.testing.assert_array_equal(whole[0][0], runs[0][1])  # padding removed: 1 + 2*5 + 10 positions
-    assert whole[1].shape == (2, 1 + OWN, 2)
-    cut, _ = horizon.cut_executions(positions, active, T, OWN, MAX_DEPTH, 12)
-    np.testing.assert_array_equal(cut[0][1], runs[1][1][:13])  # the first 12 steps: ancestors, 2 own
-    assert cut[1].shape == (2, 1 + OWN, 2)  # shorter than the horizon: kept whole
+    (whole, depth), (root, root_depth) = (horizon.without_padding(p, T, OWN, MAX_DEPTH) for p in positions)
+    assert (depth, root_depth) == (3, 1)
+    np.testing.assert_array_equal(whole[0], runs[0][1])  # padding removed: 1 + 2*5 + 10 positions
+    assert root.shape == (2, 1 + OWN, 2)
+    held = horizon.held_after(whole, 12, positions.shape[-2])
+    assert held.shape == positions.shape[1:]
+    np.testing.assert_array_equal(held[1, :13], runs[1][1][:13])  # the first 12 steps: ancestors, 2 own
+    assert (held[:, 13:] == held[:, 12:13]).all()  # then still at the 12th step's position

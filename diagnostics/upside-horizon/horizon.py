@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from discodance import envs
-from discodance.eval.coverage import reachable_buckets, visited_buckets
+from discodance.eval.coverage import coverage
 from discodance.eval.summary import mean_std
 
 
@@ -39,22 +39,24 @@ def padded_slots(node_positions: np.ndarray, T: int, own: int) -> int:
     still = np.all(ancestors == before[:, :-1], axis=-1)  # step j left the position unchanged
     # trailing run of unchanged steps per episode; a real step that happens not to move can
     # only lengthen it, so the shortest over the episodes, in whole slots, is the padding
-    trailing = [len(s) - (np.flatnonzero(~s).max() + 1 if (~s).any() else 0) for s in still]
+    trailing = [len(s) - 1 - np.flatnonzero(~s)[-1] if (~s).any() else len(s) for s in still]
     return min(trailing) // T
 
 
-def cut_executions(positions: np.ndarray, active: np.ndarray, T: int, own: int, max_depth: int,
-                   horizon: int | None):
-    """Each active node's executions without padding, cut to ``horizon`` steps; and depths."""
-    cut, depths = [], []
-    for node in np.flatnonzero(active):
-        p = positions[node].astype(np.float32)
-        depth = max_depth - padded_slots(p, T, own) + 1  # ancestors + the node itself
-        used = 1 + (depth - 1) * T
-        real = np.concatenate([p[:, :used], p[:, -own:]], axis=1)  # (E, 1 + depth*T + H, 2)
-        cut.append(real if horizon is None else real[:, :horizon + 1])
-        depths.append(depth)
-    return cut, np.asarray(depths)
+def without_padding(node_positions: np.ndarray, T: int, own: int, max_depth: int):
+    """One node's executions (E, 1 + depth*T + H, 2) with the unused ancestor slots removed,
+    and its depth (ancestors + the node itself)."""
+    p = node_positions.astype(np.float32)
+    depth = max_depth - padded_slots(p, T, own) + 1
+    used = 1 + (depth - 1) * T
+    return np.concatenate([p[:, :used], p[:, -own:]], axis=1), depth
+
+
+def held_after(executions: np.ndarray, horizon: int, length: int) -> np.ndarray:
+    """Executions cut after ``horizon`` steps and held at their last position up to ``length``
+    positions: a still agent adds no bucket, so coverage sees only the first ``horizon`` steps."""
+    cut = executions[:, :horizon + 1]
+    return np.pad(cut, ((0, 0), (0, length - cut.shape[1]), (0, 0)), mode="edge")
 
 
 def stored_depths(run_dir: Path):
@@ -76,15 +78,16 @@ def main(run_dirs: list[str]) -> None:
         full, cut, longest = [], [], []
         for seed in range(rollouts["positions"].shape[0]):
             positions, active = rollouts["positions"][seed], rollouts["active"][seed]
-            whole, depths = cut_executions(positions, active, T, own, max_depth, None)
-            short, _ = cut_executions(positions, active, T, own, max_depth, env.episode_length)
+            nodes = [without_padding(positions[k], T, own, max_depth) for k in np.flatnonzero(active)]
+            depths = np.array([depth for _, depth in nodes])
             if stored is not None:
                 truth = stored[0][seed][stored[1][seed]]
                 if not np.array_equal(np.sort(truth), np.sort(depths)):
                     sys.exit(f"{run}, seed {seed}: depths read from the padding {sorted(depths)} differ from "
                              f"the checkpoint's {sorted(truth)}; this diagnostic cannot cut these rollouts")
-            full.append(union_coverage(env, whole))
-            cut.append(union_coverage(env, short))
+            length = positions.shape[-2]
+            full.append(coverage(env, positions[active].astype(np.float32)))
+            cut.append(coverage(env, np.stack([held_after(e, env.episode_length, length) for e, _ in nodes])))
             longest.append(int(depths.max()) * T + cfg["upside_H"])
         print(f"{run}: {cfg['env']}, episode length {env.episode_length}")
         print(f"  longest execution per seed (steps): {longest}")
@@ -92,15 +95,6 @@ def main(run_dirs: list[str]) -> None:
         print(f"  coverage, cut to {env.episode_length} steps: {_fmt(cut)}")
         if stored is not None:
             print("  depths read from the padding match the checkpoint's tree")
-
-
-def union_coverage(env, executions) -> float:
-    """Coverage of executions of different lengths: the union of each node's buckets."""
-    reach = reachable_buckets(env)
-    visited = np.zeros_like(reach)
-    for node_executions in executions:
-        visited |= visited_buckets(env, node_executions)
-    return 100.0 * (visited & reach).sum() / reach.sum()
 
 
 def _fmt(values) -> str:

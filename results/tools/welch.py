@@ -21,13 +21,17 @@ def side(args: list[str]) -> tuple[float, float, int]:
     return (*mean_std(values), len(values))
 
 
+def ratio(difference: float, se: float) -> str:
+    """difference / se, or why there is none: a side whose seeds all agree (e.g. 100.0 three
+    times) has no spread to divide by."""
+    return f"{difference / se:.2f}" if se > 0 else "undefined (no spread)"
+
+
 if __name__ == "__main__":
     if "--" not in sys.argv[2:-1]:
         sys.exit(__doc__)
     cut = sys.argv.index("--")
     (m1, s1, n1), (m2, s2, n2) = side(sys.argv[1:cut]), side(sys.argv[cut + 1:])
-    # A side whose seeds all agree (e.g. 100.0 three times) has no spread to divide by.
-    ratio = lambda se: f"{(m1 - m2) / se:.2f}" if se > 0 else "undefined (no spread)"
     print(f"{m1:.2f} ± {s1:.2f} [{n1}] vs {m2:.2f} ± {s2:.2f} [{n2}]: difference {m1 - m2:+.2f}, "
-          f"Welch's t {ratio((s1 ** 2 / n1 + s2 ** 2 / n2) ** 0.5)}; "
-          f"in standard errors of the second mean {ratio(s2 / n2 ** 0.5)}")
+          f"Welch's t {ratio(m1 - m2, (s1 ** 2 / n1 + s2 ** 2 / n2) ** 0.5)}; "
+          f"in standard errors of the second mean {ratio(m1 - m2, s2 / n2 ** 0.5)}")
