@@ -1,6 +1,7 @@
 """Every method trains end to end on every maze in a tiny run, and is drawn."""
 
 import json
+import re
 
 import pytest
 
@@ -32,3 +33,12 @@ def test_method_trains_on_maze(tmp_path, method, maze, capsys):
     assert (run / "skills.png").stat().st_size > 5000
     if maze == "bottleneck":  # the plot command too, once per method
         assert main(["plot", str(run)]) == 0
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_train_help_names_every_method(method, capsys):
+    with pytest.raises(SystemExit):
+        main(["train", "--help"])
+    help_text = " ".join(capsys.readouterr().out.split())  # argparse wraps at hyphens and spaces
+    named = re.findall(r"[\w-]+", help_text.replace("- ", "-").rpartition("--method METHOD")[2].partition("--seeds")[0])
+    assert method in named

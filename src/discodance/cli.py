@@ -255,7 +255,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("train", help="train skills (the paper's preset for the method and environment)")
     p.add_argument("--env", default=_TRAIN_DEFAULTS["env"], help="maze/empty|y|w|s|bottleneck or maze/<map file>")
-    p.add_argument("--method", default=_TRAIN_DEFAULTS["method"], help="disco-dance or diayn")
+    p.add_argument("--method", default=_TRAIN_DEFAULTS["method"],
+                   help="disco-dance, diayn, disdain, smm, aps, lsd, lsd-disco or upside, optionally with "
+                        "a +variant, e.g. disco-dance+no-random-walk")
     p.add_argument("--seeds", type=int, help="seeds trained together in this process (default 1)")
     p.add_argument("--steps", type=int, help="env-step budget per seed (default: the paper's)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="any setting; see --list-settings")
