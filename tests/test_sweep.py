@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from discodance import sweep
-from discodance.cli import main
+from discodance.cli import main, panel_groups
 from discodance.errors import ConfigError
 from discodance.eval import tables
 from discodance.presets import resolve, run_label, settings_changed
@@ -135,6 +135,11 @@ def test_local_sweep_skips_resumes_extends_and_reports_failures(tmp_path, capsys
     assert "| diayn (batch_size=32, " in (out / "others.md").read_text()
     assert main(["plot", str(out)]) == 0
     assert (out / "coverage-maze-y.png").exists() and (out / "skills-maze-bottleneck.png").exists()
+    assert (out / "skills-maze-y.png").exists()
+    # a seed that cannot be drawn (no rollouts, no checkpoint) gives its panel to the next seed
+    for stale in [out / "skills-maze-y.png", *(out / "maze-y/diayn/seeds-0-0").glob("*.npz")]:
+        stale.unlink()
+    assert main(["plot", str(out)]) == 0
     assert (out / "skills-maze-y.png").exists()
 
 
@@ -296,3 +301,11 @@ def test_table_at_a_budget_reads_a_seed_twice_trained_from_its_furthest_run(tmp_
 def test_table_step_labels_have_three_significant_figures():
     assert [tables._steps(n) for n in (5_000_000, 1_500_000, 500_000, 213_500, 200_010, 104_220)] == \
         ["5M", "1.5M", "500k", "214k", "200k", "104k"]
+
+
+def test_panel_groups_keep_sweep_order_and_sort_seeds():
+    runs = [{"method": "smm", "first_seed": 0}, {"method": "diayn", "first_seed": 3},
+            {"method": "smm", "first_seed": 1}, {"method": "diayn", "first_seed": 0}]
+    groups = panel_groups(runs, lambda run: run["method"])
+    assert [[(r["method"], r["first_seed"]) for r in g] for g in groups] == [
+        [("smm", 0), ("smm", 1)], [("diayn", 0), ("diayn", 3)]]

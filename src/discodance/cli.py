@@ -132,7 +132,7 @@ def cmd_plot(args) -> int:
 
 def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
     """Per maze, every method's coverage curve on one axis, and every method's skills side by
-    side (its first seed): on Bottleneck, the paper's Figure 4."""
+    side (its lowest seed that can be drawn): on Bottleneck, the paper's Figure 4."""
     from discodance.eval import plots
     from discodance.sweep import sweep_runs
     from discodance.train.logger import read_table
@@ -149,11 +149,26 @@ def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
                 read_table(sweep_dir / run["path"] / "coverage.csv"))
         written.append(plots.compare_coverage(curves, out / f"coverage-{name}.png",
                                               title=f"state coverage on {env} (mean ± std over seeds)"))
-        panels = [p for p in (_skills_panel(sweep_dir / run["path"]) for run in here if run["first_seed"] == 0) if p]
+        panels = []
+        for group in panel_groups(here, lambda run: _run_label(sweep_dir / run["path"], run["method"])):
+            drawable = filter(None, (_skills_panel(sweep_dir / run["path"]) for run in group))
+            panel = next(drawable, None)
+            if panel:
+                panels.append(panel)
         if panels:
             written.append(plots.panels_figure(panels, out / f"skills-{name}.png",
-                                               f"skills of every method on {env} (first seed; guide in bold red)"))
+                                               f"skills of every method on {env} (lowest seed drawn; guide in bold red)"))
     return written
+
+
+def panel_groups(runs: list[dict], label) -> list[list[dict]]:
+    """The candidate runs of each skills panel: one group per ``label(run)``, in sweep order,
+    its runs by first seed. A panel draws its group's first drawable run, so a later run of
+    another seed stands in for one made before rollouts were kept."""
+    groups: dict[str, list[dict]] = {}
+    for run in runs:
+        groups.setdefault(label(run), []).append(run)
+    return [sorted(group, key=lambda run: run["first_seed"]) for group in groups.values()]
 
 
 def _run_label(run_dir: Path, method: str) -> str:
@@ -185,7 +200,7 @@ def _skills_panel(run_dir: Path):
                                    f"({opened.cfg.variant})" if opened.cfg.variant else "",
                                    f"({changed})" if changed else ""]))
     return (opened.env, rollouts["positions"][0], rollouts["active"][0], int(rollouts["guides"][0]),
-            f"{label}: {rollouts['coverage'][0]:.1f}%")
+            f"{label}, seed {opened.cfg.seed}: {rollouts['coverage'][0]:.1f}%")
 
 
 def cmd_sweep(args) -> int:
