@@ -143,14 +143,14 @@ def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
     for env in dict.fromkeys(run["env"] for run in runs):
         name = env.replace("/", "-").replace(".", "_")
         here = [run for run in runs if run["env"] == env]
+        labels = {run["path"]: _run_label(sweep_dir / run["path"], run["method"]) for run in here}
         curves: dict[str, list] = {}
         for run in here:
-            curves.setdefault(_run_label(sweep_dir / run["path"], run["method"]), []).extend(
-                read_table(sweep_dir / run["path"] / "coverage.csv"))
+            curves.setdefault(labels[run["path"]], []).extend(read_table(sweep_dir / run["path"] / "coverage.csv"))
         written.append(plots.compare_coverage(curves, out / f"coverage-{name}.png",
                                               title=f"state coverage on {env} (mean ± std over seeds)"))
         panels = []
-        for group in panel_groups(here, lambda run: _run_label(sweep_dir / run["path"], run["method"])):
+        for group in panel_groups(here, lambda run: labels[run["path"]]):
             drawable = filter(None, (_skills_panel(sweep_dir / run["path"]) for run in group))
             panel = next(drawable, None)
             if panel:
