@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from discodance import sweep
-from discodance.cli import main, panel_groups
+from discodance.cli import build_parser, main, panel_groups
 from discodance.errors import ConfigError
 from discodance.eval import tables
 from discodance.presets import resolve, run_label, settings_changed
@@ -33,6 +33,19 @@ def test_expansion_into_runs_and_seed_groups():
         sweep.expand(["diayn"], ["maze/y"], 1, settings=["learning_rate=1"])
     with pytest.raises(ConfigError, match="unknown variant"):
         sweep.expand(["diayn+nope"], ["maze/y"], 1)
+
+
+def test_first_seed_starts_the_seed_groups_later():
+    specs = sweep.expand(["diayn"], ["maze/y"], seeds=3, seeds_per_run=2, first_seed=3)
+    assert [(s.first_seed, s.seeds) for s in specs] == [(3, 2), (5, 1)]
+    assert [str(s.relpath) for s in specs] == ["maze-y/diayn/seeds-3-4", "maze-y/diayn/seeds-5-5"]
+    assert "seed=5" in specs[1].train_args(Path("out"))
+    parsed = build_parser().parse_args(["sweep", "--methods", "diayn", "--envs", "maze/y", "--out", "x",
+                                            "--seeds", "1", "--first-seed", "3"])
+    assert parsed.first_seed == 3 and build_parser().parse_args(
+        ["sweep", "--methods", "diayn", "--envs", "maze/y", "--out", "x"]).first_seed == 0
+    with pytest.raises(ConfigError, match="--first-seed"):
+        sweep.expand(["diayn"], ["maze/y"], 1, first_seed=-1)
 
 
 def test_run_state(tmp_path):
@@ -139,8 +152,15 @@ def test_local_sweep_skips_resumes_extends_and_reports_failures(tmp_path, capsys
     # a seed that cannot be drawn (no rollouts, no checkpoint) gives its panel to the next seed
     for stale in [out / "skills-maze-y.png", *(out / "maze-y/diayn/seeds-0-0").glob("*.npz")]:
         stale.unlink()
+    capsys.readouterr()
     assert main(["plot", str(out)]) == 0
-    assert (out / "skills-maze-y.png").exists()
+    assert (out / "skills-maze-y.png").exists() and "left out" not in capsys.readouterr().err
+    # when no seed can be drawn, the figure is not written and each seed says why
+    for stale in [out / "skills-maze-y.png", *(out / "maze-y/diayn/seeds-1-1").glob("*.npz")]:
+        stale.unlink()
+    assert main(["plot", str(out)]) == 0
+    assert not (out / "skills-maze-y.png").exists()
+    assert capsys.readouterr().err.count("left out of the skills figure") == 2
 
 
 @pytest.mark.slow

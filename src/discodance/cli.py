@@ -151,8 +151,7 @@ def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
                                               title=f"state coverage on {env} (mean ± std over seeds)"))
         panels = []
         for group in panel_groups(here, lambda run: labels[run["path"]]):
-            drawable = filter(None, (_skills_panel(sweep_dir / run["path"]) for run in group))
-            panel = next(drawable, None)
+            panel = _first_skills_panel(sweep_dir, group)
             if panel:
                 panels.append(panel)
         if panels:
@@ -180,9 +179,25 @@ def _run_label(run_dir: Path, method: str) -> str:
     return run_label(json.loads(config.read_text())) if config.exists() else method
 
 
+def _first_skills_panel(sweep_dir: Path, group: list[dict]):
+    """The panel of the group's lowest seed that can be drawn; if none can, say why of each."""
+    reasons = []
+    for run in group:
+        try:
+            panel = _skills_panel(sweep_dir / run["path"])
+        except CheckpointError as err:
+            reasons.append(err)
+            continue
+        if panel:
+            return panel
+    for reason in reasons:
+        print(f"left out of the skills figure: {reason}", file=sys.stderr)
+    return None
+
+
 def _skills_panel(run_dir: Path):
-    """(env, positions, active, guide, title) of a run's first seed, or None (and why) if it
-    has not been evaluated or cannot be drawn."""
+    """(env, positions, active, guide, title) of a run's first seed, or None if it has not
+    been evaluated; CheckpointError if it has neither rollouts nor a checkpoint to draw from."""
     from discodance.eval.paper import NAMES
     from discodance.presets import describe_settings, settings_changed
     from discodance.train.trainer import load_rollouts, open_run
@@ -190,11 +205,7 @@ def _skills_panel(run_dir: Path):
     if not (run_dir / "eval.json").exists():
         return None
     opened = open_run(run_dir)
-    try:
-        rollouts = load_rollouts(opened)
-    except CheckpointError as err:
-        print(f"left out of the skills figure: {err}", file=sys.stderr)
-        return None
+    rollouts = load_rollouts(opened)
     changed = describe_settings(settings_changed(opened.cfg.to_dict()))
     label = " ".join(filter(None, [NAMES.get(opened.cfg.method, opened.cfg.method),
                                    f"({opened.cfg.variant})" if opened.cfg.variant else "",
@@ -207,7 +218,7 @@ def cmd_sweep(args) -> int:
     from discodance import sweep
 
     specs = sweep.expand(args.methods.split(","), args.envs.split(","), args.seeds, args.seeds_per_run, args.steps,
-                         args.set)
+                         args.set, args.first_seed)
     backend = (sweep.RayBackend(args.address, args.workers) if args.backend == "ray"
                else sweep.LocalBackend(args.workers))
     result = sweep.run_sweep(specs, args.out, backend, progress=not args.no_progress)
@@ -302,7 +313,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="many runs: methods x environments x seeds, local processes or Ray")
     p.add_argument("--methods", required=True, help="comma-separated, e.g. disco-dance,diayn,disco-dance+no-random-walk")
     p.add_argument("--envs", required=True, help="comma-separated, e.g. maze/y,maze/bottleneck")
-    p.add_argument("--seeds", type=int, default=3, help="seeds per (method, env), 0 .. seeds-1 (default 3)")
+    p.add_argument("--seeds", type=int, default=3, help="seeds per (method, env), counted from --first-seed (default 3)")
+    p.add_argument("--first-seed", dest="first_seed", type=int, default=0,
+                   help="start the seeds here instead of 0, e.g. to add seed 3 alone (default 0)")
     p.add_argument("--seeds-per-run", dest="seeds_per_run", type=int,
                    help="seeds vmapped in one run (default: all of them)")
     p.add_argument("--steps", type=int, help="env-step budget per seed (default: the paper's)")

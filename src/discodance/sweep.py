@@ -68,10 +68,13 @@ class RunSpec:
 
 
 def expand(methods: list[str], envs: list[str], seeds: int, seeds_per_run: int | None = None,
-           steps: int | None = None, settings: list[str] | None = None) -> list[RunSpec]:
-    """The runs of a sweep: every (method, env), seeds 0..seeds-1 in groups of ``seeds_per_run``."""
+           steps: int | None = None, settings: list[str] | None = None, first_seed: int = 0) -> list[RunSpec]:
+    """The runs of a sweep: every (method, env), seeds first_seed .. first_seed+seeds-1 in groups
+    of ``seeds_per_run`` (a later first seed adds seeds to a sweep without touching earlier ones)."""
     if seeds < 1:
         raise ConfigError(f"--seeds must be at least 1, got {seeds}")
+    if first_seed < 0:
+        raise ConfigError(f"--first-seed must be 0 or more, got {first_seed}")
     per_run = seeds_per_run or seeds
     if per_run < 1:
         raise ConfigError(f"--seeds-per-run must be at least 1, got {per_run}")
@@ -81,9 +84,9 @@ def expand(methods: list[str], envs: list[str], seeds: int, seeds_per_run: int |
     for method in methods:
         variant_settings(split_method(method)[1])  # fail on an unknown variant now
         for env in envs:
-            for first in range(0, seeds, per_run):
-                specs.append(RunSpec(method=method, env=env, first_seed=first, seeds=min(per_run, seeds - first),
-                                     steps=steps, settings=tuple(settings)))
+            for offset in range(0, seeds, per_run):
+                specs.append(RunSpec(method=method, env=env, first_seed=first_seed + offset,
+                                     seeds=min(per_run, seeds - offset), steps=steps, settings=tuple(settings)))
     return specs
 
 
