@@ -302,6 +302,7 @@ def test_table_counts_a_seed_found_twice_once_at_its_longest_run(tmp_path):
     cell = tables.collect(tmp_path)[("y", "diayn")]
     assert cell.by_seed == {0: (2_000_000, 70.0), 1: (2_000_000, 72.0), 2: (600_000, 50.0)}
     assert cell.env_steps == 600_000 and cell.stats == pytest.approx((64.0, 12.166), abs=1e-3)
+    assert "**64.0 ± 12.2**† [3, 600k–2M]" in tables.table1(tables.collect(tmp_path))  # a mix says so
 
 
 def test_table_at_a_budget_reads_a_seed_twice_trained_from_its_furthest_run(tmp_path):

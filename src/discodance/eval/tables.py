@@ -35,6 +35,12 @@ class Cell:
         """The fewest env steps any of its seeds trained."""
         return min(steps for steps, _ in self.by_seed.values())
 
+    @property
+    def most_env_steps(self) -> int:
+        """The most env steps any of its seeds trained (a cell whose seeds are still being
+        brought to the budget one by one mixes both)."""
+        return max(steps for steps, _ in self.by_seed.values())
+
     def add(self, seed: int, steps: int, coverage: float, reach: int | None = None) -> None:
         """Count a seed once: a seed found in two run directories (a run trained again, longer,
         in a new ``--out``, say) counts from the run that trained furthest (``reach``, its last
@@ -112,7 +118,7 @@ def _cell_text(cells, key, best, latex: bool) -> str:
     if key in best:
         text = f"\\textbf{{{text}}}" if latex else f"**{text}**"
     marks = ("$^\\dagger$" if latex else "†") if cell.short else ""
-    budget = f", {_steps(cell.env_steps)}" if cell.short else ""
+    budget = f", {_steps_span(cell)}" if cell.short else ""
     return f"{text}{marks} [{len(cell.coverage)}{budget}]"
 
 
@@ -120,6 +126,13 @@ def _steps(n: int) -> str:
     """Three significant figures: 1500000 -> '1.5M', 300000 -> '300k', 213500 -> '214k'
     (a DISCO-DANCE run's random-walk steps make its counts uneven)."""
     return f"{n / 1e6:.3g}M" if n >= 1_000_000 else f"{n / 1e3:.3g}k"
+
+
+def _steps_span(cell: Cell) -> str:
+    """A cell's env steps per seed: '100k', or '100k–2M' where its seeds trained for different
+    lengths, so that a mean over a mix is not read as a mean at the fewest."""
+    fewest, most = _steps(cell.env_steps), _steps(cell.most_env_steps)
+    return fewest if fewest == most else f"{fewest}–{most}"
 
 
 def render(cells, rows: dict[str, str], columns: dict[str, str], paper_numbers, latex: bool) -> str:
@@ -158,7 +171,7 @@ def note(at: int | None = None) -> str:
 
 NOTE = ("Mean ± sample std over seeds of the final state coverage (%); [n] seeds; bold: best mean of the "
         "column; † fewer env steps than the paper's budget (2M on the 5x5 mazes, 5M on Bottleneck), the "
-        "cell's env steps per seed given after its seed count; – no runs. "
+        "cell's env steps per seed given after its seed count (fewest–most where its seeds differ); – no runs. "
         "The paper reports 10 seeds.")
 
 
