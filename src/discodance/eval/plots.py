@@ -11,6 +11,8 @@ matplotlib.use("Agg")  # files only; no display needed
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from discodance.eval.summary import evaluations_of  # noqa: E402
+
 GUIDE_COLOR = "#d62728"
 
 
@@ -77,18 +79,18 @@ def skills_figure(env, positions, active, guides, titles, path: Path, suptitle: 
 
 
 def coverage_curve(rows: list[dict], path: Path, label: str = "", ax=None, color=None) -> Path | None:
-    """Mean coverage over seeds against env steps, shaded between the seeds' min and max.
+    """Mean coverage over seeds against env steps, shaded one sample std either side.
 
-    ``rows`` are coverage.csv rows (chunk, seed, env_steps, coverage).
+    ``rows`` are coverage.csv rows (seed, env_steps, coverage), of one run or several. A point is
+    every seed's n-th evaluation, at their mean env steps: the seeds of two runs line up even
+    where their evaluations fall in different chunks (DISCO-DANCE's random walks add env steps).
     """
     if not rows:
         return None
-    by_chunk: dict[int, list] = {}
-    for r in rows:
-        by_chunk.setdefault(int(r["chunk"]), []).append((float(r["env_steps"]), float(r["coverage"])))
-    chunks = sorted(by_chunk)
-    steps = np.array([np.mean([s for s, _ in by_chunk[c]]) for c in chunks])
-    cov = [np.array([v for _, v in by_chunk[c]]) for c in chunks]
+    evals = list(evaluations_of(rows).values())
+    points = [[e[i] for e in evals if i < len(e)] for i in range(max(map(len, evals)))]
+    steps = np.array([np.mean([s for s, _ in point]) for point in points])
+    cov = [np.array([c for _, c in point], float) for point in points]
     mean = np.array([c.mean() for c in cov])
     std = np.array([c.std(ddof=1) if len(c) > 1 else 0.0 for c in cov])
     own = ax is None
@@ -96,7 +98,8 @@ def coverage_curve(rows: list[dict], path: Path, label: str = "", ax=None, color
         fig, ax = plt.subplots(figsize=(5, 3.4))
     n_seeds = max(len(c) for c in cov)
     # markers at the evaluations: a curve of a single evaluation is still seen
-    line, = ax.plot(steps, mean, color=color, marker="o", ms=3, label=f"{label} ({n_seeds} seeds)" if label else f"{n_seeds} seeds")
+    seeds = f"{n_seeds} seed" + ("s" if n_seeds != 1 else "")
+    line, = ax.plot(steps, mean, color=color, marker="o", ms=3, label=f"{label} ({seeds})" if label else seeds)
     ax.fill_between(steps, mean - std, mean + std, color=line.get_color(), alpha=0.2, lw=0)
     ax.set_xlabel("environment steps")
     ax.set_ylabel("state coverage (%)")

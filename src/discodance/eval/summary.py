@@ -11,8 +11,13 @@ from discodance.train.logger import read_table
 
 def evaluations(run_dir: str | Path) -> dict[int, list[tuple[int, float]]]:
     """Every evaluation of each seed, in training order: {seed: [(env steps, coverage), ...]}."""
+    return evaluations_of(read_table(Path(run_dir) / "coverage.csv"))
+
+
+def evaluations_of(rows: list[dict]) -> dict[int, list[tuple[int, float]]]:
+    """``evaluations`` from coverage.csv rows (of one run or several)."""
     by_seed: dict[int, list[tuple[int, float]]] = {}
-    for row in read_table(Path(run_dir) / "coverage.csv"):
+    for row in rows:
         by_seed.setdefault(row["seed"], []).append((row["env_steps"], row["coverage"]))
     # by env steps, keeping the training order among evaluations at the same steps
     return {seed: sorted(evals, key=lambda e: e[0]) for seed, evals in sorted(by_seed.items())}
