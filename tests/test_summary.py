@@ -45,10 +45,7 @@ def test_mean_and_sample_std():
 
 
 def test_coverage_curve_is_the_mean_shaded_one_std_either_side_and_counts_its_seeds(tmp_path):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from discodance.eval.plots import coverage_curve
+    from discodance.eval.plots import coverage_curve, plt  # plots selects the Agg backend
 
     # two runs of one method: seed 0 evaluated at chunks 10 and 20, seed 1 (another run, its
     # random walks longer) at chunks 9 and 19; each seed's n-th evaluation is the n-th point
@@ -57,7 +54,7 @@ def test_coverage_curve_is_the_mean_shaded_one_std_either_side_and_counts_its_se
     _, ax = plt.subplots()
     coverage_curve(rows, tmp_path / "unused.png", label="disco-dance", ax=ax)
     coverage_curve(rows[:1], tmp_path / "unused.png", label="smm", ax=ax)
-    two, one = ax.get_lines()
+    two, _ = ax.get_lines()
     assert list(two.get_ydata()) == [50.0, 80.0] and list(two.get_xdata()) == [1050.0, 2050.0]
     band = ax.collections[0].get_paths()[0].vertices[:, 1]  # sample std of (40, 60) and (70, 90): 14.14
     assert band.min() == pytest.approx(50.0 - 14.142, abs=1e-3) and band.max() == pytest.approx(80.0 + 14.142, abs=1e-3)

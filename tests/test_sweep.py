@@ -299,10 +299,11 @@ def test_table_counts_a_seed_found_twice_once_at_its_longest_run(tmp_path):
     fake_run(tmp_path / "old", "maze/y", "diayn", "", [60.0, 62.0], 600_000)
     fake_run(tmp_path / "new", "maze/y", "diayn", "", [70.0, 72.0], 2_000_000)
     fake_run(tmp_path / "new", "maze/y", "diayn", "", [50.0], 600_000, first_seed=2)
-    cell = tables.collect(tmp_path)[("y", "diayn")]
+    cells = tables.collect(tmp_path)
+    cell = cells[("y", "diayn")]
     assert cell.by_seed == {0: (2_000_000, 70.0), 1: (2_000_000, 72.0), 2: (600_000, 50.0)}
     assert cell.env_steps == 600_000 and cell.stats == pytest.approx((64.0, 12.166), abs=1e-3)
-    assert "**64.0 ± 12.2**† [3, 600k–2M]" in tables.table1(tables.collect(tmp_path))  # a mix says so
+    assert "**64.0 ± 12.2**† [3, 600k–2M]" in tables.table1(cells)  # a mix says so
 
 
 def test_table_at_a_budget_reads_a_seed_twice_trained_from_its_furthest_run(tmp_path):

@@ -96,7 +96,7 @@ def coverage_curve(rows: list[dict], path: Path, label: str = "", ax=None, color
     own = ax is None
     if own:
         fig, ax = plt.subplots(figsize=(5, 3.4))
-    n_seeds = max(len(c) for c in cov)
+    n_seeds = len(evals)
     # markers at the evaluations: a curve of a single evaluation is still seen
     seeds = f"{n_seeds} seed" + ("s" if n_seeds != 1 else "")
     line, = ax.plot(steps, mean, color=color, marker="o", ms=3, label=f"{label} ({seeds})" if label else seeds)
