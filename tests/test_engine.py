@@ -116,3 +116,25 @@ def test_guide_search_points(walk_fraction):
     assert points.shape == (cfg.max_skills * cfg.walk_repeats * per_rollout, 2)
     assert int(valid.sum()) == 4 * cfg.walk_repeats * per_rollout
     assert (np.asarray(skill_of)[np.asarray(valid)] < 4).all()
+
+
+@pytest.mark.parametrize("shape", [(256, 256), (258, 32), (3, 40), (1, 5)])
+def test_orthogonal_init_is_jax_orthogonal_init_without_lapack(shape):
+    """The same draw as ``jax.nn.initializers.orthogonal()``: Q with R's diagonal positive."""
+    from discodance.agents.networks import orthogonal
+    key = jax.random.PRNGKey(shape[0] * 1000 + shape[1])
+    ours = np.asarray(orthogonal(key, shape))
+    np.testing.assert_allclose(ours, jax.nn.initializers.orthogonal()(key, shape, jnp.float32), atol=1e-5)
+    gram = ours.T @ ours if shape[0] >= shape[1] else ours @ ours.T
+    np.testing.assert_allclose(gram, np.eye(min(shape)), atol=1e-5)
+
+
+def test_initialising_many_seeds_of_many_networks_finishes():
+    """jaxlib 0.10's LAPACK QR deadlocked here on a multi-core CPU: eight vmapped network
+    inits of 40 seeds in one program never returned. Run unpinned, in a process of its own."""
+    import subprocess
+    import sys
+    script = ("import jax\nfrom discodance.agents import networks as nets\n"
+              "init = lambda k: [nets.linear_init(kk, 64 + i, 64) for i, kk in enumerate(jax.random.split(k, 8))]\n"
+              "jax.block_until_ready(jax.jit(jax.vmap(init))(jax.random.split(jax.random.PRNGKey(0), 40)))\n")
+    subprocess.run([sys.executable, "-c", script], check=True, timeout=120)

@@ -20,11 +20,47 @@ import jax.numpy as jnp
 
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 
-_orthogonal = jax.nn.initializers.orthogonal()
+def _householder_q(a):
+    """The thin Q of a = QR (m >= n) by Householder reflections, scaled so that R's diagonal
+    is positive. Plain JAX ops instead of LAPACK's QR: jaxlib 0.10's CPU QR kernel waits on
+    its own thread pool, and several vmapped QRs in one program (the inits of every network
+    of many seeds) deadlock a multi-core CPU for good (docs/deviations.md)."""
+    m, n = a.shape
+    rows = jnp.arange(m)
+
+    def reflect(j, carry):
+        r, vs, signs = carry
+        x = jnp.where(rows >= j, r[:, j], 0.0)
+        x_j = x[j]
+        sign = jnp.where(x_j >= 0, 1.0, -1.0)
+        alpha = -sign * jnp.linalg.norm(x)  # R[j, j] after this reflection
+        v = x - alpha * (rows == j)
+        v = v / jnp.maximum(jnp.linalg.norm(v), 1e-30)
+        r = r - 2.0 * jnp.outer(v, v @ r)
+        return r, vs.at[j].set(v), signs.at[j].set(jnp.where(alpha >= 0, 1.0, -1.0))
+
+    _, vs, signs = jax.lax.fori_loop(0, n, reflect, (a, jnp.zeros((n, m), a.dtype), jnp.zeros((n,), a.dtype)))
+
+    def apply(i, q):  # Q = H_0 H_1 ... H_{n-1} [I_n; 0], applied from the last reflection back
+        v = vs[n - 1 - i]
+        return q - 2.0 * jnp.outer(v, v @ q)
+
+    q = jax.lax.fori_loop(0, n, apply, jnp.eye(m, n, dtype=a.dtype))
+    return q * signs
+
+
+def orthogonal(key, shape: tuple[int, int], dtype=jnp.float32):
+    """A random (semi-)orthogonal matrix, the same as ``jax.nn.initializers.orthogonal()``
+    (the same normal draws, the same Q up to rounding) without LAPACK."""
+    n_rows, n_cols = shape
+    tall = n_rows >= n_cols
+    a = jax.random.normal(key, (n_rows, n_cols) if tall else (n_cols, n_rows), dtype)
+    q = _householder_q(a)
+    return q if tall else q.T
 
 
 def linear_init(key, n_in: int, n_out: int) -> dict:
-    return {"w": _orthogonal(key, (n_in, n_out), jnp.float32), "b": jnp.zeros((n_out,), jnp.float32)}
+    return {"w": orthogonal(key, (n_in, n_out)), "b": jnp.zeros((n_out,), jnp.float32)}
 
 
 def linear(p: dict, x):
@@ -40,7 +76,7 @@ def layer_norm(p: dict, x, eps: float = 1e-5):
 def _trunk_init(key, n_in: int, capacity: int, hidden: int) -> dict:
     """First layer of actor and critic: input weights, per-skill rows, LayerNorm."""
     # orthogonal init of the full [input; one-hot] matrix, split into its two row blocks
-    full = _orthogonal(key, (n_in + capacity, hidden), jnp.float32)
+    full = orthogonal(key, (n_in + capacity, hidden))
     return {"w": full[:n_in], "skill": full[n_in:], "b": jnp.zeros((hidden,), jnp.float32),
             "ln": {"scale": jnp.ones((hidden,), jnp.float32), "bias": jnp.zeros((hidden,), jnp.float32)}}
 
