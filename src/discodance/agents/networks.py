@@ -20,6 +20,7 @@ import jax.numpy as jnp
 
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 
+
 def _householder_q(a):
     """The thin Q of a = QR (m >= n) by Householder reflections, scaled so that R's diagonal
     is positive. Plain JAX ops instead of LAPACK's QR: jaxlib 0.10's CPU QR kernel waits on
@@ -31,8 +32,7 @@ def _householder_q(a):
     def reflect(j, carry):
         r, vs, signs = carry
         x = jnp.where(rows >= j, r[:, j], 0.0)
-        x_j = x[j]
-        sign = jnp.where(x_j >= 0, 1.0, -1.0)
+        sign = jnp.where(x[j] >= 0, 1.0, -1.0)  # reflect away from x's own sign: no cancellation
         alpha = -sign * jnp.linalg.norm(x)  # R[j, j] after this reflection
         v = x - alpha * (rows == j)
         v = v / jnp.maximum(jnp.linalg.norm(v), 1e-30)
