@@ -37,7 +37,7 @@ def _householder_q(a):
         v = x - alpha * (rows == j)
         v = v / jnp.maximum(jnp.linalg.norm(v), 1e-30)
         r = r - 2.0 * jnp.outer(v, v @ r)
-        return r, vs.at[j].set(v), signs.at[j].set(jnp.where(alpha >= 0, 1.0, -1.0))
+        return r, vs.at[j].set(v), signs.at[j].set(-sign)  # the sign of R[j, j]
 
     _, vs, signs = jax.lax.fori_loop(0, n, reflect, (a, jnp.zeros((n, m), a.dtype), jnp.zeros((n,), a.dtype)))
 
