@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from discodance.agents import networks as nets
-from discodance.agents.rewards import (apt_entropy_reward, aps_exploit_reward, centred_one_hot, disagreement,
+from discodance.objectives.rewards import (apt_entropy_reward, aps_exploit_reward, centred_one_hot, disagreement,
                                        knn_distances, least_squares_task, lsd_reward, running_moments, smm_reward)
 
 
@@ -28,14 +28,14 @@ def test_disagreement_on_a_hand_built_ensemble():
 def test_smm_terms_and_signs():
     surprise, log_q = jnp.array([2.0]), jnp.log(jnp.array([0.25]))
     # SMM's Eq. 3: 0.1 * 2 + 1 * log 4 + 1 * log 0.25 = 0.2 + 0 = 0.2
-    assert float(smm_reward(surprise, 4, log_q, 0.1, 1.0, 1.0)[0]) == pytest.approx(0.2, abs=1e-6)
+    assert float(sum(smm_reward(surprise, 4, log_q, 0.1, 1.0, 1.0))[0]) == pytest.approx(0.2, abs=1e-6)
     # URLB adds the cross-entropy -log q: 0.2 + log 4 + log 4
-    assert float(smm_reward(surprise, 4, log_q, 0.1, 1.0, 1.0, urlb_sign=True)[0]) == \
+    assert float(sum(smm_reward(surprise, 4, log_q, 0.1, 1.0, 1.0, urlb_sign=True))[0]) == \
         pytest.approx(0.2 + 2 * np.log(4), abs=1e-6)
     # a more predictable skill earns more under SMM's sign, less under URLB's
     sure = jnp.log(jnp.array([0.9]))
-    assert smm_reward(surprise, 4, sure, 0.1, 1, 1) > smm_reward(surprise, 4, log_q, 0.1, 1, 1)
-    assert smm_reward(surprise, 4, sure, 0.1, 1, 1, True) < smm_reward(surprise, 4, log_q, 0.1, 1, 1, True)
+    assert sum(smm_reward(surprise, 4, sure, 0.1, 1, 1)) > sum(smm_reward(surprise, 4, log_q, 0.1, 1, 1))
+    assert sum(smm_reward(surprise, 4, sure, 0.1, 1, 1, True)) < sum(smm_reward(surprise, 4, log_q, 0.1, 1, 1, True))
 
 
 def test_vae_loss_terms():

@@ -86,7 +86,7 @@ def test_diayn_has_a_fixed_uniform_skill_set():
     state = started(engine)
     state, m = engine.chunk(state)
     assert not bool(engine.needs_growth(state)[0])
-    assert float(m["r_guide"][0]) == 0.0
+    assert "r_guide" not in m and float(m["r_explore"][0]) == 0.0  # no exploration term
 
 
 def test_efficient_random_walk_queues_arrival_states_of_converged_skills():
@@ -95,15 +95,15 @@ def test_efficient_random_walk_queues_arrival_states_of_converged_skills():
     state = started(engine)
     episodes_before = int(state.episodes[0])
     steps_before = int(state.env_steps[0])
-    queued_before = int(state.queue.valid[0].sum())  # the warm-up episodes qualified too
+    queued_before = int(state.guide.queue.valid[0].sum())  # the warm-up episodes qualified too
     state, _ = engine.chunk(state)
     episodes = int(state.episodes[0]) - episodes_before
     assert int(state.env_steps[0]) - steps_before == episodes * (50 + 10)
-    assert int(state.queue.valid[0].sum()) == min(queued_before + episodes * 10, cfg.walk_queue)
+    assert int(state.guide.queue.valid[0].sum()) == min(queued_before + episodes * 10, cfg.walk_queue)
     # growth takes the guide from the queue: no search steps
     state, info = engine.grow(state, jnp.array([True]), jax.random.PRNGKey(0)[None])
     assert int(info["search_steps"][0]) == 0
-    assert bool(state.queue.valid[0][state.queue.skill[0] == info["guide"][0]].any())
+    assert bool(state.guide.queue.valid[0][state.guide.queue.skill[0] == info["guide"][0]].any())
 
 
 @pytest.mark.parametrize("walk_fraction", [0.0, 0.2])
@@ -111,7 +111,7 @@ def test_guide_search_points(walk_fraction):
     """With R = 0 the candidates are the skills' terminal states (the 'w/o random walk' ablation)."""
     engine, cfg = engine_for(walk_fraction=walk_fraction)
     state = jax.tree.map(lambda x: x[0], started(engine))
-    points, skill_of, valid = engine._guide_search_points(state, jax.random.PRNGKey(0))
+    points, skill_of, valid = engine.loop.guide_search_points(state, jax.random.PRNGKey(0))
     per_rollout = max(int(round(walk_fraction * 50)), 1)
     assert points.shape == (cfg.max_skills * cfg.walk_repeats * per_rollout, 2)
     assert int(valid.sum()) == 4 * cfg.walk_repeats * per_rollout

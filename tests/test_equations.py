@@ -5,8 +5,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from discodance.agents.rewards import diayn_reward, gaussian_kl, guide_reward, guide_weight
-from discodance.agents.sac import release_kl_clamp, sample_action
+from discodance.agents.sac import sample_action
+from discodance.objectives.rewards import diayn_reward, gaussian_kl, guide_reward, guide_weight, release_kl_clamp
 
 
 # ---- Eq. 2: the DIAYN skill reward -------------------------------------------------------

@@ -7,7 +7,7 @@ import pytest
 
 import discodance
 from discodance.envs.layouts import load_maze_file, paper_layout, wall_runs
-from discodance.errors import ConfigError, MazeFileError
+from discodance.core.errors import ConfigError, MazeFileError
 
 DATA = Path(__file__).parent / "data"
 

@@ -12,11 +12,11 @@ from discodance.methods import METHODS
 pytestmark = pytest.mark.slow
 
 TINY_RUN = {"hidden_dim": 32, "batch_size": 32, "replay_size": 2000, "check_every": 500, "seed_steps": 0,
-            "eval_episodes": 1, "eval_every": 1500, "checkpoint_every": 1500, "disdain_members": 3,
-            "upside_phase": 500, "walk_repeats": 1}
+            "eval_episodes": 1, "eval_every": 1500, "checkpoint_every": 1500, "walk_repeats": 1}
 SKILLS = {"disco-dance": {"skills": 4, "max_skills": 8, "growth_threshold": 4},
           "lsd-disco": {"skills": 4, "max_skills": 8, "growth_threshold": 4},
-          "upside": {"max_skills": 8, "upside_n_max": 3}}
+          "disdain": {"skills": 4, "max_skills": 4, "disdain.members": 3},
+          "upside": {"max_skills": 8, "upside.n_max": 3, "upside.phase": 500}}
 
 
 @pytest.mark.parametrize("maze", PAPER_MAZES)

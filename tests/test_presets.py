@@ -2,7 +2,7 @@
 
 import pytest
 
-from discodance.errors import ConfigError
+from discodance.core.errors import ConfigError
 from discodance.presets import VARIANTS, resolve
 
 
@@ -20,12 +20,12 @@ def test_paper_hyperparameters():
     cfg = resolve("maze/bottleneck", "disco-dance")
     assert (cfg.hidden_dim, cfg.batch_size, cfg.lr, cfg.discount, cfg.entropy_coef) == (128, 64, 3e-4, 0.99, 0.2)
     assert (cfg.guide_coef, cfg.epsilon, cfg.growth_threshold, cfg.walk_fraction) == (1e-4, 0.5, 5, 0.2)
-    assert (resolve("maze/y", "disdain").disdain_members, resolve("maze/y", "disdain").disdain_coef) == (40, 100)
-    assert resolve("maze/y", "smm").smm_state_coef == 0.1
-    aps = resolve("maze/y", "aps")
-    assert (aps.aps_skill_dim, aps.aps_knn_k) == (5, 10)
-    up = resolve("maze/y", "upside")
-    assert (up.upside_T, up.upside_H, up.upside_eta, up.upside_n_start, up.upside_n_max) == (5, 5, 0.5, 2, 8)
+    assert (resolve("maze/y", "disdain").own.members, resolve("maze/y", "disdain").own.coef) == (40, 100)
+    assert resolve("maze/y", "smm").own.state_coef == 0.1
+    aps = resolve("maze/y", "aps").own
+    assert (aps.skill_dim, aps.knn_k) == (5, 10)
+    up = resolve("maze/y", "upside").own
+    assert (up.T, up.H, up.eta, up.n_start, up.n_max) == (5, 5, 0.5, 2, 8)
 
 
 def test_variants_apply_and_are_recorded():

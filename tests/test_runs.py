@@ -54,7 +54,7 @@ def test_train_eval_plot(tmp_path, tiny, capsys):
     assert (run / "skills.png").stat().st_size > 10_000 and (run / "coverage.png").exists()
     # a finished run can be extended: only its budget may change
     assert main(["train", "--resume", str(run), "--env", "maze/y"]) == 2
-    assert "cannot change a run on resume" in capsys.readouterr().err
+    assert "settings cannot change on resume" in capsys.readouterr().err
     assert main(["train", "--resume", str(run), "--steps", "7000", "--no-progress"]) == 0
     assert json.loads((run / "eval.json").read_text())["env_steps"][0] >= 7000
     assert json.loads((run / "config.json").read_text())["steps"] == 7000
@@ -198,7 +198,7 @@ def test_a_checkpoint_from_before_the_stall_fallback_still_loads(tmp_path, tiny,
 
 
 def test_nan_in_training_stops_with_the_checkpoint_kept(tmp_path, tiny, monkeypatch):
-    from discodance.errors import TrainingDiverged
+    from discodance.core.errors import TrainingDiverged
     from discodance.presets import resolve
     from discodance.train.trainer import Trainer
 
@@ -213,7 +213,7 @@ def test_nan_in_training_stops_with_the_checkpoint_kept(tmp_path, tiny, monkeypa
         state, metrics = real_chunk(state)
         return state, {**metrics, "critic_loss": metrics["critic_loss"] * np.nan}
 
-    monkeypatch.setattr(trainer.run.engine, "chunk", poisoned)
+    trainer.run.engine = trainer.run.engine._replace(chunk=poisoned)
     with pytest.raises(TrainingDiverged, match=r"critic_loss is nan for seed 0 .* last checkpoint"):
         trainer.train(progress=False)
     assert (tmp_path / "run" / "checkpoint.npz").read_bytes() == saved

@@ -12,7 +12,7 @@ import pytest
 
 from discodance import sweep
 from discodance.cli import build_parser, main, panel_groups
-from discodance.errors import ConfigError
+from discodance.core.errors import ConfigError
 from discodance.eval import tables
 from discodance.presets import resolve, run_label, settings_changed
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from discodance.skills import skillset as sk
-from discodance.train.upside import (ADD, FINALISE, REMOVE, Tree, add_children, choose_parent, leaves,
+from discodance.methods.upside import (ADD, FINALISE, REMOVE, Tree, add_children, choose_parent, leaves,
                                      path_to_node, tree_step)
 
 K = 10
@@ -14,7 +14,8 @@ K = 10
 
 def empty_tree():
     skills = sk.init_skillset(K, 0, fifo_length=1)
-    tree = Tree(frozen=jnp.zeros(K, bool), depth=jnp.zeros(K, jnp.int32), actors={}, init_rows={},
+    tree = Tree(frozen=jnp.zeros(K, bool), depth=jnp.zeros(K, jnp.int32), parent=jnp.full(K, -1, jnp.int32),
+                actors={}, init_rows={},
                 group_parent=jnp.int32(-1), last_change=jnp.int32(0), pruning=jnp.asarray(False),
                 finished=jnp.asarray(False))
     return skills, tree
@@ -29,10 +30,10 @@ def test_children_of_the_start_and_below():
     skills, tree = empty_tree()
     skills, tree, new = add_children(skills, tree, jnp.int32(-1), 2)
     np.testing.assert_array_equal(np.nonzero(new)[0], [0, 1])
-    assert list(skills.parent[:2]) == [-1, -1] and list(tree.depth[:2]) == [1, 1]
+    assert list(tree.parent[:2]) == [-1, -1] and list(tree.depth[:2]) == [1, 1]
     skills, tree, new = add_children(skills, tree, jnp.int32(1), 3)
     np.testing.assert_array_equal(np.nonzero(new)[0], [2, 3, 4])
-    assert list(skills.parent[2:5]) == [1, 1, 1] and list(tree.depth[2:5]) == [2, 2, 2]
+    assert list(tree.parent[2:5]) == [1, 1, 1] and list(tree.depth[2:5]) == [2, 2, 2]
     assert int(skills.n_active) == 5
 
 
@@ -72,9 +73,9 @@ def test_a_leaf_is_executed_after_its_ancestors_in_order():
     skills, tree, _ = add_children(skills, tree, jnp.int32(-1), 2)   # 0, 1
     skills, tree, _ = add_children(skills, tree, jnp.int32(1), 2)    # 2, 3 under 1
     skills, tree, _ = add_children(skills, tree, jnp.int32(3), 1)    # 4 under 3
-    path, n = path_to_node(skills, jnp.int32(4), max_depth=6)
+    path, n = path_to_node(tree, jnp.int32(4), max_depth=6)
     assert int(n) == 2 and list(path) == [1, 3, -1, -1, -1, -1]  # run 1, then 3, then 4 itself
-    path, n = path_to_node(skills, jnp.int32(0), max_depth=6)
+    path, n = path_to_node(tree, jnp.int32(0), max_depth=6)
     assert int(n) == 0 and list(path) == [-1] * 6
 
 
@@ -86,10 +87,10 @@ def test_upside_engine_grows_prunes_and_freezes():
     from discodance.train.engine import make_engine
     from discodance.train.trainer import make_env
 
-    cfg = resolve("maze/bottleneck", "upside", {**TINY, "upside_phase": 500, "upside_n_max": 3})
+    cfg = resolve("maze/bottleneck", "upside", {**TINY, "upside.phase": 500, "upside.n_max": 3})
     engine = make_engine(cfg, make_env(cfg))
     state = engine.warmup(engine.init(jax.random.PRNGKey(0)[None]))
-    assert int(state.skills.n_active[0]) == 2 and int(state.tree.group_parent[0]) == -1
+    assert int(state.skills.n_active[0]) == 2 and int(state.method_state.group_parent[0]) == -1
     # replay rows carry the diffusing flag: 5 directed steps (0) then 5 diffusing steps (1) per episode
     tags = np.asarray(state.replay.data[0, :20, -1])
     np.testing.assert_array_equal(tags, [0] * 5 + [1] * 5 + [0] * 5 + [1] * 5)
@@ -97,9 +98,9 @@ def test_upside_engine_grows_prunes_and_freezes():
     for _ in range(12):
         state, _ = engine.chunk(state)
         if bool(engine.needs_growth(state)[0]):
-            before = jax.tree.map(lambda x: np.asarray(x[0]), (state.skills, state.tree))
+            before = jax.tree.map(lambda x: np.asarray(x[0]), (state.skills, state.method_state))
             state, info = engine.grow(state, jnp.array([True]), jax.random.PRNGKey(1)[None])
-            skills, tree = jax.tree.map(lambda x: np.asarray(x[0]), (state.skills, state.tree))
+            skills, tree = jax.tree.map(lambda x: np.asarray(x[0]), (state.skills, state.method_state))
             grew = skills.active.sum() - before[0].active.sum()
             seen.add({1: "add", -1: "remove"}.get(int(grew), "finalise"))
             if tree.frozen.sum() > before[1].frozen.sum():  # finalised: the group's policies are kept
@@ -112,8 +113,8 @@ def test_upside_engine_grows_prunes_and_freezes():
                 assert all(jax.tree.leaves(jax.tree.map(np.array_equal, frozen, actor)))
                 assert int(state.replay.size[0]) == 0  # the next group trains on its own data
                 parent = int(tree.group_parent)  # the new group hangs under the chosen leaf
-                assert tree.frozen[parent] and (skills.parent[new] == parent).all()
+                assert tree.frozen[parent] and (tree.parent[new] == parent).all()
                 assert (tree.depth[new] == tree.depth[parent] + 1).all()
     assert "add" in seen or "remove" in seen
     positions = engine.evaluate(state, jax.random.PRNGKey(2)[None])
-    assert positions.shape[-2] == cfg.upside_max_depth * 5 + 10 + 1
+    assert positions.shape[-2] == cfg.own.max_depth * 5 + 10 + 1

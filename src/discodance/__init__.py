@@ -2,4 +2,4 @@
 
 __version__ = "0.1.0"
 
-from discodance import envs  # noqa: E402,F401
+from discodance import envs, eval  # noqa: E402,F401  (what ``import discodance`` offers: envs.make, eval.coverage)

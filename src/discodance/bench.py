@@ -16,8 +16,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from discodance.presets import resolve
-from discodance.train.engine import Engine, make_engine
-from discodance.train.trainer import make_env
+from discodance.train.engine import Engine
+from discodance.train.trainer import build_engine, make_env
 
 
 def matmul_gflops(n: int = 1024, seconds: float = 1.0) -> float:
@@ -43,7 +43,7 @@ def matmul_gflops(n: int = 1024, seconds: float = 1.0) -> float:
 def update_flops(engine: Engine, state) -> float:
     """FLOPs of one update (discriminator, critic, actor) from XLA's cost analysis."""
     single = jax.tree.map(lambda x: x[0], state)
-    fn = jax.jit(lambda s, k: engine._update(s.agent, s.skills, s.replay, k))
+    fn = jax.jit(engine.learn)
     cost = fn.lower(single, jax.random.PRNGKey(0)).compile().cost_analysis()
     cost = cost[0] if isinstance(cost, list) else cost
     return float(cost["flops"])
@@ -53,7 +53,7 @@ def measure(env_name: str, method: str, seeds: int, chunks: int, overrides: dict
     """Env steps per second of training with ``seeds`` vmapped seeds, after compilation."""
     cfg = resolve(env_name, method, {**(overrides or {}), "seeds": seeds})
     env = make_env(cfg)
-    engine = make_engine(cfg, env)
+    engine = build_engine(cfg, env)
     keys = jnp.stack([jax.random.PRNGKey(i) for i in range(seeds)])
     state = engine.warmup(engine.init(keys))
     if cfg.grow:  # put a guide in place so that the guide reward is part of the timed work

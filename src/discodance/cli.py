@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from discodance.errors import EXIT_INTERRUPTED, CheckpointError, DiscoDanceError
+from discodance.core.errors import EXIT_INTERRUPTED, CheckpointError, ConfigError, DiscoDanceError
 
 _TRAIN_DEFAULTS = {"env": "maze/bottleneck", "method": "disco-dance"}
 
@@ -33,23 +33,17 @@ def _span(part: str):
 
 
 def cmd_train(args) -> int:
-    from discodance.errors import ConfigError
+    from discodance.config import apply_overrides, defaults, field_docs
     from discodance.presets import resolve
-    from discodance.train.config import apply_overrides, field_docs
     from discodance.train.trainer import Trainer
 
     if args.list_settings:
-        from discodance.train.config import Config
-        defaults = Config().to_dict()
+        values = defaults()
         for name, doc in field_docs().items():
-            print(f"{name} = {defaults[name]!r}\n    {doc}")
+            print(f"{name} = {values[name]!r}\n    {doc}")
         return 0
     if args.resume:
-        ignored = [f"--{f}" for f in ("env", "method", "seeds", "out", "checkpoint_every", "set")
-                   if getattr(args, f) not in (None, [], _TRAIN_DEFAULTS.get(f))]
-        if ignored:
-            raise ConfigError(f"{', '.join(ignored)} cannot change a run on resume (its config.json holds them); "
-                              f"only --steps can raise the budget")
+        _check_resume_flags(args)
         trainer = Trainer.resume(args.resume, steps=args.steps)
         print(f"resuming {args.resume} at env step {int(trainer.env_steps.min()):,}", file=sys.stderr)
     else:
@@ -57,7 +51,7 @@ def cmd_train(args) -> int:
         for flag, key in (("seeds", "seeds"), ("steps", "steps"), ("checkpoint_every", "checkpoint_every")):
             if getattr(args, flag) is not None:
                 overrides[key] = getattr(args, flag)
-        cfg = resolve(args.env, args.method, overrides)
+        cfg = resolve(args.env or _TRAIN_DEFAULTS["env"], args.method or _TRAIN_DEFAULTS["method"], overrides)
         out = args.out or Path("runs") / f"{cfg.env.replace('/', '-')}-{cfg.method}-{time.strftime('%Y%m%d-%H%M%S')}"
         trainer = Trainer.start(cfg, out)
         print(f"run directory: {trainer.run.dir}  ({cfg.method} on {cfg.env}, {cfg.seeds} seed(s), "
@@ -72,6 +66,33 @@ def cmd_train(args) -> int:
     return 0
 
 
+def _check_resume_flags(args) -> None:
+    """On --resume the run's config.json holds every setting: a flag that names another value
+    than the run's is refused (only --steps may raise the budget); one that repeats it is fine."""
+    from discodance.config import apply_overrides
+    from discodance.presets import split_method
+    from discodance.train.trainer import read_config
+
+    if args.out is not None:
+        raise ConfigError("--out cannot be given with --resume: the run stays in its directory")
+    cfg = read_config(args.resume)
+    have = cfg.to_flat()
+    asked = dict(apply_overrides({}, args.set or []))
+    if args.env is not None:
+        asked["env"] = args.env
+    if args.method is not None:
+        method, variant = split_method(args.method)
+        asked.update(method=method, variant=variant or "")
+    for flag in ("seeds", "checkpoint_every"):
+        if getattr(args, flag) is not None:
+            asked[flag] = getattr(args, flag)
+    changed = [f"{key}={value!r} (the run has {have.get(key)!r})" for key, value in asked.items()
+               if have.get(key) != value]
+    if changed:
+        raise ConfigError(f"{', '.join(changed)}: a run's settings cannot change on resume (its config.json holds "
+                          f"them); only --steps can raise the budget. Start a new run with another --out instead")
+
+
 def _print_summary(summary: dict) -> None:
     for seed, cov, b, n, steps in zip(summary["seeds"], summary["coverage"], summary["buckets"],
                                       summary["n_skills"], summary["env_steps"]):
@@ -82,32 +103,34 @@ def _print_summary(summary: dict) -> None:
 
 
 def cmd_eval(args) -> int:
-    from discodance.train.trainer import evaluate, load_state, open_run, write_eval
+    from discodance.train.trainer import build_engine, evaluate, load_state, open_run, write_eval
 
-    run = open_run(args.run_dir)
-    if args.episodes or args.deterministic:
-        from discodance.train.engine import make_engine
-        changes = {"eval_episodes": args.episodes or run.cfg.eval_episodes,
-                   "eval_deterministic": args.deterministic or run.cfg.eval_deterministic}
-        run.cfg = run.cfg.replace(**changes)
-        run.engine = make_engine(run.cfg, run.env)
-    out = run.dir if args.out is None else args.out
+    out = args.run_dir if args.out is None else args.out
     if out.exists() and not out.is_dir():
         raise DiscoDanceError(f"--out {out} is a file; give a folder for its eval.json and rollouts.npz")
-    state, meta = load_state(run)
-    out.mkdir(parents=True, exist_ok=True)
-    summary = write_eval(run, state, evaluate(run, state, meta["chunk"]), out)
+    run = open_run(args.run_dir, lock=args.out is None)  # writing the run's own result: no training beside it
+    try:
+        if args.episodes or args.deterministic:
+            changes = {"eval_episodes": args.episodes or run.cfg.eval_episodes,
+                       "eval_deterministic": args.deterministic or run.cfg.eval_deterministic}
+            run.cfg = run.cfg.replace(**changes)
+            run.engine = build_engine(run.cfg, run.env)
+        state, meta = load_state(run)
+        out.mkdir(parents=True, exist_ok=True)
+        summary = write_eval(run, state, evaluate(run, state, meta["chunk"]), out)
+    finally:
+        run.close()
     _print_summary(summary)
     print(f"wrote {out / 'eval.json'}")
     return 0
 
 
 def cmd_plot(args) -> int:
+    from discodance.core.rundir import COVERAGE, SWEEP, read_table
     from discodance.eval import plots
-    from discodance.train.logger import read_table
     from discodance.train.trainer import load_rollouts, open_run, write_figures
 
-    if len(args.run_dirs) == 1 and (args.run_dirs[0] / "sweep.json").exists():
+    if len(args.run_dirs) == 1 and (args.run_dirs[0] / SWEEP).exists():
         for path in plot_sweep(args.run_dirs[0], Path(args.out or args.run_dirs[0])):
             print(f"wrote {path}")
         return 0
@@ -123,7 +146,7 @@ def cmd_plot(args) -> int:
 
         names = [run_label(r.cfg.to_dict()) for r in runs]
         labels = [n if names.count(n) == 1 else f"{n} ({r.dir})" for n, r in zip(names, runs)]
-        curves = {label: read_table(r.dir / "coverage.csv") for label, r in zip(labels, runs)}
+        curves = {label: read_table(r.dir / COVERAGE) for label, r in zip(labels, runs)}
         path = plots.compare_coverage(curves, Path(args.out) / "coverage.png",
                                       title=f"state coverage on {runs[0].cfg.env} (mean ± std over seeds)")
         print(f"wrote {path}")
@@ -133,9 +156,9 @@ def cmd_plot(args) -> int:
 def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
     """Per maze, every method's coverage curve on one axis, and every method's skills side by
     side (its lowest seed that can be drawn): on Bottleneck, the paper's Figure 4."""
+    from discodance.core.rundir import COVERAGE, read_table
     from discodance.eval import plots
     from discodance.sweep import sweep_runs
-    from discodance.train.logger import read_table
 
     out.mkdir(parents=True, exist_ok=True)
     runs = sweep_runs(sweep_dir)
@@ -146,7 +169,7 @@ def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
         labels = {run["path"]: _run_label(sweep_dir / run["path"], run["method"]) for run in here}
         curves: dict[str, list] = {}
         for run in here:
-            curves.setdefault(labels[run["path"]], []).extend(read_table(sweep_dir / run["path"] / "coverage.csv"))
+            curves.setdefault(labels[run["path"]], []).extend(read_table(sweep_dir / run["path"] / COVERAGE))
         written.append(plots.compare_coverage(curves, out / f"coverage-{name}.png",
                                               title=f"state coverage on {env} (mean ± std over seeds)"))
         panels = []
@@ -173,9 +196,10 @@ def panel_groups(runs: list[dict], label) -> list[list[dict]]:
 def _run_label(run_dir: Path, method: str) -> str:
     """The run's name in a figure, as in the tables (``presets.run_label``); ``method`` until
     the run has written its configuration."""
+    from discodance.core.rundir import CONFIG
     from discodance.presets import run_label
 
-    config = run_dir / "config.json"
+    config = run_dir / CONFIG
     return run_label(json.loads(config.read_text())) if config.exists() else method
 
 
@@ -198,11 +222,12 @@ def _first_skills_panel(sweep_dir: Path, group: list[dict]):
 def _skills_panel(run_dir: Path):
     """(env, positions, active, guide, title) of a run's first seed, or None if it has not
     been evaluated; CheckpointError if it has neither rollouts nor a checkpoint to draw from."""
+    from discodance.core.rundir import EVAL
     from discodance.eval.paper import NAMES
     from discodance.presets import describe_settings, settings_changed
     from discodance.train.trainer import load_rollouts, open_run
 
-    if not (run_dir / "eval.json").exists():
+    if not (run_dir / EVAL).exists():
         return None
     opened = open_run(run_dir)
     rollouts = load_rollouts(opened)
@@ -265,7 +290,7 @@ def cmd_table(args) -> int:
 
 def cmd_bench(args) -> int:
     from discodance import bench
-    from discodance.train.config import apply_overrides
+    from discodance.config import apply_overrides
 
     counts = [int(c) for c in args.seeds.split(",")]
     bench.run(args.env, args.method, counts, chunks=args.chunks, overrides=apply_overrides({}, args.set or []))
@@ -273,6 +298,7 @@ def cmd_bench(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from discodance.methods import METHODS
     parser = argparse.ArgumentParser(prog="discodance", description="Unsupervised skill discovery: DISCO-DANCE "
                                      "and its baselines, on JAX.")
     parser.add_argument("--cpus", help="pin the process to these CPUs (e.g. 0 or 0-1); on small machines one "
@@ -280,10 +306,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("train", help="train skills (the paper's preset for the method and environment)")
-    p.add_argument("--env", default=_TRAIN_DEFAULTS["env"], help="maze/empty|y|w|s|bottleneck or maze/<map file>")
-    p.add_argument("--method", default=_TRAIN_DEFAULTS["method"],
-                   help="disco-dance, diayn, disdain, smm, aps, lsd, lsd-disco or upside, optionally with "
-                        "a +variant, e.g. disco-dance+no-random-walk")
+    p.add_argument("--env", help=f"maze/empty|y|w|s|bottleneck or maze/<map file> (default {_TRAIN_DEFAULTS['env']})")
+    p.add_argument("--method", help=f"{', '.join(METHODS[:-1])} or {METHODS[-1]}, optionally with a +variant, e.g. "
+                                    f"disco-dance+no-random-walk (default {_TRAIN_DEFAULTS['method']})")
     p.add_argument("--seeds", type=int, help="seeds trained together in this process (default 1)")
     p.add_argument("--steps", type=int, help="env-step budget per seed (default: the paper's)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="any setting; see --list-settings")

@@ -28,11 +28,11 @@ import time
 import uuid
 from pathlib import Path
 
-from discodance.errors import EXIT_INTERRUPTED as INTERRUPTED, ConfigError
+from discodance.config import apply_overrides
+from discodance.core import rundir
+from discodance.core.errors import EXIT_INTERRUPTED as INTERRUPTED, ConfigError
+from discodance.core.rundir import CHECKPOINT, CONFIG, EVAL, PREVIOUS, SWEEP as SWEEP_FILE
 from discodance.presets import describe_settings, resolve, settings_changed, split_method, variant_settings
-from discodance.train.config import apply_overrides
-
-SWEEP_FILE = "sweep.json"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,10 +83,13 @@ def expand(methods: list[str], envs: list[str], seeds: int, seeds_per_run: int |
     specs = []
     for method in methods:
         variant_settings(split_method(method)[1])  # fail on an unknown variant now
+        # a method's own settings (disdain.members=...) go to that method's runs only
+        own = tuple(pair for pair in settings if pair.partition("=")[0].partition(".")[0].strip()
+                    in ("", split_method(method)[0]) or "." not in pair.partition("=")[0])
         for env in envs:
             for offset in range(0, seeds, per_run):
                 specs.append(RunSpec(method=method, env=env, first_seed=first_seed + offset,
-                                     seeds=min(per_run, seeds - offset), steps=steps, settings=tuple(settings)))
+                                     seeds=min(per_run, seeds - offset), steps=steps, settings=own))
     return specs
 
 
@@ -94,8 +97,8 @@ def run_state(run_dir: Path, steps: int | None = None) -> str:
     """'done' (eval.json written at the budget: ``steps`` if given, else the run's own),
     'resume' (a checkpoint to continue from, also to raise a finished run's budget) or 'new'."""
     run_dir = Path(run_dir)
-    summary, config = run_dir / "eval.json", run_dir / "config.json"
-    has_checkpoint = (run_dir / "checkpoint.npz").exists() or (run_dir / "checkpoint.prev.npz").exists()
+    summary, config = run_dir / EVAL, run_dir / CONFIG
+    has_checkpoint = (run_dir / CHECKPOINT).exists() or (run_dir / PREVIOUS).exists()
     if summary.exists() and config.exists():
         own_budget = json.loads(config.read_text())["steps"]
         reached = min(json.loads(summary.read_text())["env_steps"])
@@ -121,7 +124,7 @@ def command(spec: RunSpec, sweep_dir: Path, state: str, cpu: int | None = None) 
 def _check_settings(spec: RunSpec, run_dir: Path) -> None:
     """Refuse to skip, continue or clear a run that was made with other settings than ``spec``
     asks for (a run's folder names its method and seeds, not its ``--set`` settings)."""
-    config = run_dir / "config.json"
+    config = run_dir / CONFIG
     if not config.exists():
         return
     have = settings_changed(json.loads(config.read_text()))
@@ -255,7 +258,7 @@ class RayBackend:
             with _stop_requests() as stops:
                 while futures:
                     if stops and _interrupts_asked(stop_file) < len(stops):
-                        _write_atomically(stop_file, str(len(stops)))
+                        rundir.write_text(stop_file, str(len(stops)))  # other nodes read it whole
                     done, _ = ray.wait(list(futures), timeout=1.0)
                     for ref in done:
                         spec, log = futures.pop(ref)
@@ -310,13 +313,6 @@ def _interrupts_asked(stop_file) -> int:
         return int(Path(stop_file).read_text())
     except (FileNotFoundError, ValueError):
         return 0
-
-
-def _write_atomically(path: Path, text: str) -> None:
-    """Readers on other nodes see the old text or the new, never half of it."""
-    part = path.with_name(path.name + ".part")
-    part.write_text(text)
-    part.replace(path)
 
 
 def _owns_signals() -> bool:
@@ -386,7 +382,7 @@ def _record(sweep_dir: Path, specs: list[RunSpec]) -> None:
     for spec in specs:
         if str(spec.relpath) not in names:
             known.append({"path": str(spec.relpath), **dataclasses.asdict(spec)})
-    path.write_text(json.dumps({"runs": known}, indent=2) + "\n")
+    rundir.write_json(path, {"runs": known})
 
 
 def sweep_runs(sweep_dir: Path) -> list[dict]:

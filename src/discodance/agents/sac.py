@@ -1,16 +1,15 @@
-"""Soft actor-critic for skills, with the skill objective and the guide reward.
+"""Soft actor-critic for skill-conditioned policies: the core every method shares.
 
-One call of ``update`` is one gradient step of all learners, in the order of the paper's
-Algorithm 1 (the skill reward is read off the objective before its step):
+One call of ``update`` is one gradient step of the critic and the actor on a batch whose
+reward the caller supplies (``train/update.py`` composes it, paper Eq. 4):
 
-1. skill objective (e.g. DIAYN's discriminator): one step on the batch, giving r_skill
-2. guide reward for apprentices: r_guide = -alpha w(z) KL(pi(.|s,z) || pi_guide(.|s,z*))
-3. critic: y = r + gamma (min Q_target(s', a') - beta log pi(a'|s')), twin MSE
-4. actor: beta log pi(a~|s) - min Q(s, a~) with the freshly updated critic
-5. target critic: Polyak averaging with tau
+1. the actor at s, kept with its backward pass for step 3; ``reward_fn`` gets this policy
+   (DISCO-DANCE's guide term compares it with the guide's) and returns each transition's reward
+2. critic: y = r + gamma (min Q_target(s', a') - beta log pi(a'|s')), twin MSE
+3. actor: beta log pi(a~|s) - min Q(s, a~) with the freshly updated critic
+4. target critic: Polyak averaging with tau
 
-r_guide enters as a reward (Eq. 5, Algorithm 1); beta is SAC's fixed entropy coefficient
-(Appendix A keeps both the entropy and the guide term).
+beta is SAC's fixed entropy coefficient (Appendix A keeps both the entropy and the guide term).
 """
 
 from __future__ import annotations
@@ -22,20 +21,25 @@ import jax.numpy as jnp
 import optax
 
 from discodance.agents import networks as nets
-from discodance.agents.objectives import adam_step
-from discodance.agents.rewards import gaussian_kl, guide_reward
-from discodance.skills.skillset import SkillSet, apprentice_weights
-from discodance.train.replay import Batch
+from discodance.core.types import Batch
 
 _LOG_2PI = jnp.log(2.0 * jnp.pi)
+
+
+class SacSettings(NamedTuple):
+    """What the SAC update needs of a run's configuration."""
+
+    lr: float
+    discount: float
+    tau: float
+    entropy_coef: float
+    action_range: float
 
 
 class AgentState(NamedTuple):
     actor: dict
     critic: dict
     target_critic: dict
-    objective: dict            # the skill objective's networks and optimiser state
-    guide_actor: dict          # frozen copy of the actor taken when the guide was chosen
     actor_opt: optax.OptState
     critic_opt: optax.OptState
 
@@ -44,15 +48,19 @@ def make_optimizer(lr: float) -> optax.GradientTransformation:
     return optax.adam(lr)
 
 
-def init_agent(key, obs_dim: int, action_dim: int, objective, skill_rows: int, hidden: int,
-               lr: float, successor_features: int = 0) -> AgentState:
+def adam_step(opt, params, grads, opt_state):
+    updates, opt_state = opt.update(grads, opt_state, params)
+    return optax.apply_updates(params, updates), opt_state
+
+
+def init_agent(k_actor, k_critic, obs_dim: int, action_dim: int, skill_rows: int, hidden: int, lr: float,
+               successor_features: int = 0) -> AgentState:
     """``skill_rows``: the skill set's capacity (discrete skills) or the skill dimension."""
-    k_actor, k_critic, k_objective = jax.random.split(key, 3)
     actor = nets.actor_init(k_actor, obs_dim, action_dim, skill_rows, hidden)
     critic = nets.critic_init(k_critic, obs_dim, action_dim, skill_rows, hidden, successor_features)
     opt = make_optimizer(lr)
-    return AgentState(actor=actor, critic=critic, target_critic=critic, objective=objective.init(k_objective),
-                      guide_actor=actor, actor_opt=opt.init(actor), critic_opt=opt.init(critic))
+    return AgentState(actor=actor, critic=critic, target_critic=critic, actor_opt=opt.init(actor),
+                      critic_opt=opt.init(critic))
 
 
 def sample_action(mu, log_std, key, action_range: float):
@@ -72,41 +80,24 @@ def act(actor: dict, obs, skill, key, action_range: float, deterministic: bool =
     return sample_action(mu, log_std, key, action_range)[0]
 
 
-def release_kl_clamp(kl):
-    """The release's KL shaping: clamp to [1, 100], then every value up to 10 becomes 1."""
-    kl = jnp.clip(kl, 1.0, 100.0)
-    return jnp.where(kl <= 10.0, 1.0, kl)
-
-
-def update(agent: AgentState, skills: SkillSet, batch: Batch, key, cfg, action_range: float,
-           objective) -> tuple[AgentState, dict]:
-    """One update of the skill objective, critic and actor on ``batch``. ``cfg`` is static."""
-    opt = make_optimizer(cfg.lr)
+def update(agent: AgentState, batch: Batch, reward_fn, key, settings: SacSettings):
+    """One update of critic and actor on ``batch``. ``reward_fn(policy) -> (reward (B,), aux)``
+    with ``policy`` the actor's (mu, log_std) at the batch's s. Returns (agent, aux, metrics)."""
+    opt = make_optimizer(settings.lr)
     k_next, k_new = jax.random.split(key)
     s, a, s2, z = batch.obs, batch.action, batch.next_obs, batch.skill
+    r = settings.action_range
 
-    # 1. the skill objective: r_skill, and one step of its own networks
-    objective_state, r_skill, objective_metrics = objective.update(agent.objective, batch, skills,
-                                                                   jax.random.fold_in(key, 1))
-
-    # 2. the actor at s, kept (with its backward pass) for step 4; the guide reward
+    # 1. the actor at s, kept (with its backward pass) for step 3; the reward
     (mu, log_std), actor_vjp = jax.vjp(lambda p: nets.actor_apply(p, s, z), agent.actor)
-    if cfg.guide:
-        g_mu, g_log_std = nets.actor_apply(agent.guide_actor, s, jnp.broadcast_to(skills.guide, z.shape))
-        kl = gaussian_kl(mu, log_std, g_mu, g_log_std)
-        if cfg.kl_clamp:
-            kl = release_kl_clamp(kl)
-        weight = apprentice_weights(skills, cfg.epsilon, cfg.apprentice_weighting)[z]
-        r_guide = guide_reward(weight, kl, cfg.guide_coef)
-    else:
-        kl = weight = r_guide = jnp.zeros_like(r_skill)
-    reward = jax.lax.stop_gradient(r_skill + r_guide)
+    reward, aux = reward_fn((mu, log_std))
+    reward = jax.lax.stop_gradient(reward)
 
-    # 3. critic
+    # 2. critic
     mu2, log_std2 = nets.actor_apply(agent.actor, s2, z)
-    a2, log_pi2 = sample_action(mu2, log_std2, k_next, action_range)
+    a2, log_pi2 = sample_action(mu2, log_std2, k_next, r)
     q_next = nets.critic_apply(agent.target_critic, s2, a2, z).min(-1)
-    target = reward + cfg.discount * (q_next - cfg.entropy_coef * log_pi2)
+    target = reward + settings.discount * (q_next - settings.entropy_coef * log_pi2)
 
     def critic_loss(p):
         q = nets.critic_apply(p, s, a, z)
@@ -115,25 +106,23 @@ def update(agent: AgentState, skills: SkillSet, batch: Batch, key, cfg, action_r
     (c_loss, q), c_grads = jax.value_and_grad(critic_loss, has_aux=True)(agent.critic)
     critic, critic_opt = adam_step(opt, agent.critic, c_grads, agent.critic_opt)
 
-    # 4. actor, through the distribution computed in step 2
+    # 3. actor, through the distribution computed in step 1
     def actor_loss(mu, log_std):
-        a_new, log_pi = sample_action(mu, log_std, k_new, action_range)
+        a_new, log_pi = sample_action(mu, log_std, k_new, r)
         q_new = nets.critic_apply(critic, s, a_new, z).min(-1)
-        return (cfg.entropy_coef * log_pi - q_new).mean(), log_pi
+        return (settings.entropy_coef * log_pi - q_new).mean(), log_pi
 
     (a_loss, log_pi), dist_grads = jax.value_and_grad(actor_loss, argnums=(0, 1), has_aux=True)(mu, log_std)
     (actor_grads,) = actor_vjp(dist_grads)
     actor, actor_opt = adam_step(opt, agent.actor, actor_grads, agent.actor_opt)
 
-    # 5. target critic
-    target_critic = optax.incremental_update(critic, agent.target_critic, cfg.tau)
+    # 4. target critic
+    target_critic = optax.incremental_update(critic, agent.target_critic, settings.tau)
 
-    metrics = {"critic_loss": c_loss, "actor_loss": a_loss, "r_skill": r_skill.mean(), "r_guide": r_guide.mean(),
-               "kl": jnp.where(skills.has_guide, kl.mean(), 0.0), "guided_share": (weight > 0).mean(),
-               "q": q.mean(), "entropy": -log_pi.mean(), **objective_metrics}
-    agent = agent._replace(actor=actor, critic=critic, target_critic=target_critic, objective=objective_state,
-                           actor_opt=actor_opt, critic_opt=critic_opt)
-    return agent, metrics
+    metrics = {"critic_loss": c_loss, "actor_loss": a_loss, "q": q.mean(), "entropy": -log_pi.mean()}
+    agent = AgentState(actor=actor, critic=critic, target_critic=target_critic, actor_opt=actor_opt,
+                       critic_opt=critic_opt)
+    return agent, aux, metrics
 
 
 def copy_skill_rows(params: dict, source, targets_mask) -> dict:

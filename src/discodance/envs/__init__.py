@@ -9,10 +9,10 @@ from __future__ import annotations
 import difflib
 from pathlib import Path
 
-from discodance.envs.base import Env, EnvState
+from discodance.core.types import Env, EnvState
 from discodance.envs.layouts import PAPER_MAZES, MazeLayout, load_maze_file, paper_layout
 from discodance.envs.maze2d import Maze2D
-from discodance.errors import ConfigError
+from discodance.core.errors import ConfigError
 
 __all__ = ["Env", "EnvState", "Maze2D", "MazeLayout", "make", "known_envs", "maze_level"]
 

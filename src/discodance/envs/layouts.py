@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from discodance.errors import ConfigError, MazeFileError
+from discodance.core.errors import ConfigError, MazeFileError
 
 # ---------------------------------------------------------------------------
 # The paper's five mazes (wall data from reference/mazes2d.md, section 3).

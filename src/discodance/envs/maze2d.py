@@ -12,7 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from discodance.envs.base import EnvState
+from discodance.core.types import EnvState
 from discodance.envs.layouts import MazeLayout
 
 MAX_DEPTH = 3

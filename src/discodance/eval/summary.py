@@ -6,12 +6,12 @@ from pathlib import Path
 
 import numpy as np
 
-from discodance.train.logger import read_table
+from discodance.core.rundir import COVERAGE, read_table
 
 
 def evaluations(run_dir: str | Path) -> dict[int, list[tuple[int, float]]]:
     """Every evaluation of each seed, in training order: {seed: [(env steps, coverage), ...]}."""
-    return evaluations_of(read_table(Path(run_dir) / "coverage.csv"))
+    return evaluations_of(read_table(Path(run_dir) / COVERAGE))
 
 
 def evaluations_of(rows: list[dict]) -> dict[int, list[tuple[int, float]]]:

@@ -15,6 +15,7 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from discodance.core.rundir import CONFIG, COVERAGE, EVAL
 from discodance.eval import paper
 from discodance.eval.summary import at_budget, evaluations, mean_std
 from discodance.presets import run_label
@@ -67,11 +68,11 @@ def collect(sweep_dir: Path, at: int | None = None) -> dict[tuple[str, str], Cel
     finished or not: one budget for runs trained to different lengths.
     """
     cells: dict[tuple[str, str], Cell] = {}
-    marker = "coverage.csv" if at is not None else "eval.json"
+    marker = COVERAGE if at is not None else EVAL
     for path in sorted(Path(sweep_dir).rglob(marker)):
-        if not (path.parent / "config.json").exists():
+        if not (path.parent / CONFIG).exists():
             continue
-        config = json.loads((path.parent / "config.json").read_text())
+        config = json.loads((path.parent / CONFIG).read_text())
         if at is None:
             summary = json.loads(path.read_text())
             config = {**config, **_protocol(summary)}
@@ -146,7 +147,7 @@ def render(cells, rows: dict[str, str], columns: dict[str, str], paper_numbers, 
                                for name in columns.values() for i in range(2)]
     lines = []
     for row, label in rows.items():
-        line = [label]
+        line = [latex_text(label) if latex else label]
         for col in columns:
             line.append(_cell_text(cells, (col, row), best, latex))
             if paper_numbers is not None:
@@ -156,10 +157,19 @@ def render(cells, rows: dict[str, str], columns: dict[str, str], paper_numbers, 
     if latex:
         spec = "l" + "r" * (len(header) - 1)
         body = " \\\\\n".join(" & ".join(line).replace("±", "$\\pm$").replace("–", "--") for line in lines)
-        head = " & ".join(header)
+        head = " & ".join(latex_text(h) for h in header)
         return f"\\begin{{tabular}}{{{spec}}}\n\\toprule\n{head} \\\\\n\\midrule\n{body} \\\\\n\\bottomrule\n\\end{{tabular}}"
     sep = "|" + "|".join("---" for _ in header) + "|"
     return "\n".join(["| " + " | ".join(header) + " |", sep] + ["| " + " | ".join(line) + " |" for line in lines])
+
+
+_LATEX_SPECIAL = {"\\": r"\textbackslash{}", "_": r"\_", "&": r"\&", "%": r"\%", "#": r"\#", "$": r"\$",
+                  "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}"}
+
+
+def latex_text(text: str) -> str:
+    """Plain text (a run's label, e.g. ``disco-dance (stall_steps=250000)``) as LaTeX source."""
+    return "".join(_LATEX_SPECIAL.get(c, c) for c in text)
 
 
 def note(at: int | None = None) -> str:

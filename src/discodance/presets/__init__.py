@@ -8,33 +8,23 @@ from __future__ import annotations
 
 import difflib
 
+from discodance import methods
+from discodance.config import Config, build, check_keys, defaults, flatten, migrate
+from discodance.core.errors import ConfigError
 from discodance.envs import maze_level
-from discodance.errors import ConfigError
-from discodance.methods import GUIDED, METHODS
-from discodance.train.config import Config, check_keys
 
 # Pretraining budget per maze level (Appendix D.3): 2M frames easy/normal, 5M hard.
 BUDGET = {"easy": 2_000_000, "hard": 5_000_000, "custom": 2_000_000}
-# Fixed skill counts of the discrete baselines (Appendix D.3): 50 easy/normal, 70 hard.
-BASELINE_SKILLS = {"easy": 50, "hard": 70, "custom": 50}
 
 
 def paper_preset(method: str, env: str) -> dict:
-    """The settings the paper uses for ``method`` on ``env`` (2D mazes)."""
+    """The settings the paper uses for ``method`` on ``env`` (2D mazes), by command-line name:
+    the shared ones, then the method's (its skill set; its own settings' defaults are the
+    paper's values for the 2D mazes, Appendix D.3)."""
     level = maze_level(env)
     preset = {"env": env, "method": method, "steps": BUDGET[level],
               "hidden_dim": 128, "batch_size": 64, "entropy_coef": 0.2, "lr": 3e-4, "discount": 0.99}
-    if method in GUIDED:
-        preset.update(skills=30, max_skills=100, guide=True, grow=True, priority="proportional")
-    elif method == "upside":  # a tree of up to 100 nodes (the skills setting is unused)
-        preset.update(skills=2, max_skills=100, guide=False, grow=False, priority="uniform",
-                      upside_T=5, upside_H=5, upside_eta=0.5, upside_n_start=2, upside_n_max=8)
-    else:  # the baselines: a fixed set of skills, sampled uniformly (APS: as many sampled w to evaluate)
-        preset.update(skills=BASELINE_SKILLS[level], max_skills=BASELINE_SKILLS[level],
-                      guide=False, grow=False, priority="uniform")
-    # the baselines' settings for the 2D mazes (paper Appendix D.3)
-    preset.update(disdain_members=40, disdain_coef=100.0, smm_state_coef=0.1, aps_skill_dim=5, aps_knn_k=10)
-    return preset
+    return {**preset, **flatten(methods.get(method).preset(level))}
 
 
 # The paper's ablations and variants as named presets (docs/presets.md): name -> settings.
@@ -66,10 +56,11 @@ def _preset_name(config: dict) -> str:
 
 
 def settings_changed(config: dict) -> dict:
-    """The settings of a run (its config.json) that differ from its preset, the method and
-    variant on its environment: e.g. {"skills": 10} for a run made with ``--set skills=10``.
-    Fields the run does not record (it predates them) count as the preset's."""
-    preset = resolve(config["env"], _preset_name(config)).to_dict()
+    """The settings of a run (its config.json, of any version) that differ from its preset, the
+    method and variant on its environment: e.g. {"skills": 10} for a run made with ``--set
+    skills=10``. Settings the run does not record (it predates them) count as the preset's."""
+    config = flatten(migrate(config))
+    preset = resolve(config["env"], _preset_name(config)).to_flat()
     return {key: value for key, value in config.items()
             if key in preset and key not in BOOKKEEPING and value != preset[key]}
 
@@ -106,17 +97,12 @@ def resolve(env: str, method: str, overrides: dict | None = None) -> Config:
     """The run's configuration: paper preset for (method, env), then the variant named after
     a '+' in ``method`` (if any), then ``overrides``."""
     method, variant = split_method(method)
+    methods.get(method)  # an unknown method is named before anything else
     overrides = {**variant_settings(variant), "variant": variant or "", **(overrides or {})}
-    if method not in METHODS:
-        close = difflib.get_close_matches(method, METHODS, n=2)
-        hint = f" Did you mean {' or '.join(close)}?" if close else ""
-        raise ConfigError(f"unknown method {method!r}.{hint} Known: {', '.join(METHODS)}")
-    overrides = dict(overrides or {})
     check_keys(overrides)
-    values = Config().to_dict()
+    values = {name: value for name, value in defaults().items() if "." not in name or name.startswith(method + ".")}
     values.update(paper_preset(method, env))
     values.update(overrides)
-    cfg = Config(**values)
-    if "max_skills" not in overrides and cfg.skills > cfg.max_skills:
-        cfg = cfg.replace(max_skills=cfg.skills)
-    return cfg.validated()
+    if "max_skills" not in overrides and values["skills"] > values["max_skills"]:
+        values["max_skills"] = values["skills"]
+    return build(values).validated()

@@ -21,8 +21,6 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from discodance.agents.rewards import guide_weight
-
 PRIORITIES = ("proportional", "softmax", "uniform")
 
 
@@ -35,7 +33,6 @@ class SkillSet(NamedTuple):
     guide: jax.Array           # () int32: the guide skill z*
     has_guide: jax.Array       # () bool: False until the first guide is chosen
     growths: jax.Array         # () int32: how many times skills were added
-    parent: jax.Array          # (K,) int32: a skill's parent in a skill tree (UPSIDE); -1: the start
     last_growth: jax.Array     # () int32: env step of the last growth (the stall fallback)
     threshold_raise: jax.Array # () int32: added to rho by each stall growth (the stall fallback)
 
@@ -48,8 +45,14 @@ def init_skillset(capacity: int, n_initial: int, fifo_length: int) -> SkillSet:
                     fifo_next=jnp.zeros((capacity,), jnp.int32),
                     episodes=jnp.zeros((capacity,), jnp.int32),
                     guide=jnp.asarray(0, jnp.int32), has_guide=jnp.asarray(False),
-                    growths=jnp.asarray(0, jnp.int32), parent=jnp.full((capacity,), -1, jnp.int32),
+                    growths=jnp.asarray(0, jnp.int32),
                     last_growth=jnp.asarray(0, jnp.int32), threshold_raise=jnp.asarray(0, jnp.int32))
+
+
+def guide_weight(accuracy, epsilon):
+    """How strongly a skill is guided (Eq. 5): 1(q <= eps) (1 - q). Converged skills (q > eps)
+    get 0, and the less discriminable a skill, the more it is pulled towards the guide."""
+    return jnp.where(accuracy <= epsilon, 1.0 - accuracy, 0.0)
 
 
 def skill_accuracy(skills: SkillSet):
@@ -88,11 +91,6 @@ def sampling_logits(skills: SkillSet, priority: str, floor: float):
 
 def sample_skill(key, skills: SkillSet, priority: str, floor: float):
     return jax.random.categorical(key, sampling_logits(skills, priority, floor)).astype(jnp.int32)
-
-
-def siblings(skills: SkillSet, skill):
-    """(..., K) the active skills that share ``skill``'s parent (all active skills outside a tree)."""
-    return skills.active & (skills.parent == skills.parent[skill][..., None])
 
 
 def unconverged(skills: SkillSet, epsilon: float):

@@ -16,14 +16,24 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from discodance.errors import CheckpointError
+from discodance.core.errors import CheckpointError
+from discodance.core.rundir import CHECKPOINT, PREVIOUS, replace_atomically
 
-CHECKPOINT = "checkpoint.npz"
-PREVIOUS = "checkpoint.prev.npz"
 _META = "__meta__"
 # State added after the first release of the format: a checkpoint without it resumes with the
 # initial value (zeros), which is what those runs had.
 _ADDED_LATER = (".skills.last_growth", ".skills.threshold_raise")
+# Where earlier versions kept what now lives elsewhere in the state (new prefix -> old prefix):
+# the objective and the guide policy sat in the agent, the walk queue and UPSIDE's tree at the top.
+_MOVED = ((".objective", ".agent.objective"), (".guide.actor", ".agent.guide_actor"), (".guide.queue", ".queue"),
+          (".method_state.parent", ".skills.parent"), (".method_state", ".tree"))
+
+
+def _older_name(key: str) -> str | None:
+    for new, old in _MOVED:
+        if key.startswith(new):
+            return old + key[len(new):]
+    return None
 
 
 def _key(path) -> str:
@@ -36,12 +46,8 @@ def save(run_dir: Path, state, meta: dict) -> Path:
     leaves = jax.tree_util.tree_flatten_with_path(state)[0]
     arrays = {_key(path): np.asarray(leaf) for path, leaf in leaves}
     arrays[_META] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
-    tmp = run_dir / (CHECKPOINT + ".tmp")
-    with open(tmp, "wb") as f:
-        np.savez(f, **arrays)
-        f.flush()
-        os.fsync(f.fileno())
     final = run_dir / CHECKPOINT
+    tmp = replace_atomically(run_dir / (CHECKPOINT + ".new"), lambda f: np.savez(f, **arrays), sync=True)
     if final.exists():
         os.replace(final, run_dir / PREVIOUS)
     os.replace(tmp, final)
@@ -81,6 +87,8 @@ def load(path: Path, template) -> tuple[object, dict]:
         with np.load(path) as data:
             for p, leaf in leaves:
                 key = _key(p)
+                if key not in data and _older_name(key) in data:
+                    key = _older_name(key)
                 if key not in data and key in _ADDED_LATER:
                     restored.append(np.zeros(leaf.shape, leaf.dtype))
                     continue

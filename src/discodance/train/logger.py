@@ -5,17 +5,17 @@
 * ``events.csv``   one row per growth of the skill set: the guide chosen, the new size
 * ``tb/seed_<i>/`` TensorBoard events, one run per seed (``tensorboard --logdir DIR/tb``)
 
-On resume, rows past the checkpoint are dropped so the tables match the restored state.
+Every table is rewritten atomically (``core/rundir.py``). On resume, rows past the
+checkpoint are dropped so the tables match the restored state.
 """
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
 
-TABLES = ("metrics.csv", "coverage.csv", "events.csv")
+from discodance.core import rundir
 
 
 class RunLog:
@@ -24,22 +24,13 @@ class RunLog:
         self.dir = Path(run_dir)
         self.seeds = seeds
         if resume_after_chunk is not None:
-            for name in TABLES:
-                _truncate(self.dir / name, resume_after_chunk)
+            for name in rundir.TABLES:
+                rundir.truncate_rows(self.dir / name, resume_after_chunk)
         from tensorboardX import SummaryWriter  # imported here: it is slow to import
         purge = resume_steps or [None] * len(seeds)
-        self.writers = [SummaryWriter(str(self.dir / "tb" / f"seed_{s}"),
+        self.writers = [SummaryWriter(str(self.dir / rundir.TENSORBOARD / f"seed_{s}"),
                                       purge_step=None if p is None else p + 1, flush_secs=30)
                         for s, p in zip(seeds, purge)]
-
-    def _append(self, name: str, rows: list[dict]) -> None:
-        path = self.dir / name
-        new = not path.exists() or path.stat().st_size == 0
-        with open(path, "a", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-            if new:
-                writer.writeheader()
-            writer.writerows(rows)
 
     def train(self, chunk: int, metrics: dict[str, np.ndarray]) -> None:
         rows = []
@@ -51,18 +42,19 @@ class RunLog:
             for k, v in metrics.items():
                 if k != "env_steps":
                     self.writers[i].add_scalar(f"train/{k}", float(v[i]), step)
-        self._append("metrics.csv", rows)
+        rundir.append_rows(self.dir / rundir.METRICS, rows)
 
     def coverage(self, chunk: int, env_steps, coverage, buckets, reachable: int) -> None:
         rows = [{"chunk": chunk, "seed": s, "env_steps": int(env_steps[i]), "coverage": round(float(coverage[i]), 4),
                  "buckets": int(buckets[i]), "reachable": reachable} for i, s in enumerate(self.seeds)]
-        self._append("coverage.csv", rows)
+        rundir.append_rows(self.dir / rundir.COVERAGE, rows)
         for i in range(len(self.seeds)):
             self.writers[i].add_scalar("eval/coverage", float(coverage[i]), int(env_steps[i]))
 
     def growth(self, chunk: int, seed: int, env_steps: int, guide: int, n_skills: int, search_steps: int) -> None:
-        self._append("events.csv", [{"chunk": chunk, "seed": seed, "env_steps": env_steps, "guide": guide,
-                                     "n_skills": n_skills, "search_steps": search_steps}])
+        rundir.append_rows(self.dir / rundir.EVENTS, [{"chunk": chunk, "seed": seed, "env_steps": env_steps,
+                                                       "guide": guide, "n_skills": n_skills,
+                                                       "search_steps": search_steps}])
 
     def close(self) -> None:
         for w in self.writers:
@@ -72,37 +64,3 @@ class RunLog:
 def _scalar(v):
     v = np.asarray(v).item()
     return round(v, 6) if isinstance(v, float) else v
-
-
-def _truncate(path: Path, last_chunk: int) -> None:
-    """Keep the header and the rows of chunks up to ``last_chunk``."""
-    if not path.exists():
-        return
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-        fields = rows[0].keys() if rows else None
-    if fields is None:
-        return
-    kept = [r for r in rows if int(r["chunk"]) <= last_chunk]
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(fields))
-        writer.writeheader()
-        writer.writerows(kept)
-
-
-def read_table(path: Path) -> list[dict]:
-    """Rows of a run's CSV table with numbers parsed."""
-    if not Path(path).exists():
-        return []
-    with open(path, newline="") as f:
-        return [{k: _number(v) for k, v in row.items()} for row in csv.DictReader(f)]
-
-
-def _number(text: str):
-    try:
-        return int(text)
-    except ValueError:
-        try:
-            return float(text)
-        except ValueError:
-            return text

@@ -21,16 +21,17 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from discodance import envs
-from discodance.errors import CheckpointError, ConfigError, TrainingDiverged
+from discodance import envs, methods
+from discodance.config import Config
+from discodance.core import rundir
+from discodance.core.errors import CheckpointError, ConfigError, TrainingDiverged
+from discodance.core.rundir import CONFIG, EVAL, ROLLOUTS
 from discodance.eval.coverage import coverage_counts
 from discodance.train import checkpoint as ckpt
-from discodance.train.config import Config
+from discodance.train import memory
 from discodance.train.engine import Engine, make_engine
 from discodance.train.logger import RunLog
 
-CONFIG = "config.json"
-ROLLOUTS = "rollouts.npz"
 # fold_in tags that separate the random streams of a seed
 _INIT, _GROW, _EVAL = 0, 1, 2
 
@@ -43,24 +44,39 @@ class Run:
     cfg: Config
     env: object
     engine: Engine
+    lock: rundir.RunLock | None = None  # held while this process writes the run
 
     @property
     def seeds(self) -> list[int]:
         return [self.cfg.seed + i for i in range(self.cfg.seeds)]
 
     def keys(self, purpose: int, chunk: int = 0):
-        return jnp.stack([jax.random.fold_in(jax.random.fold_in(jax.random.PRNGKey(s), purpose), chunk)
-                          for s in self.seeds])
+        return seed_keys(self.cfg, purpose, chunk)
+
+    def close(self) -> None:
+        if self.lock is not None:
+            self.lock.release()
 
 
 def make_env(cfg: Config):
     return envs.make(cfg.env, episode_length=cfg.episode_length or None, action_range=cfg.action_range or None)
 
 
-def open_run(run_dir: str | Path) -> Run:
-    """Open an existing run directory (for resume, eval and plot)."""
-    run_dir = Path(run_dir)
-    path = run_dir / CONFIG
+def build_engine(cfg: Config, env) -> Engine:
+    """The run's program, refused before anything is compiled if it could not fit in memory."""
+    engine = make_engine(cfg, env)
+    memory.check(engine, seed_keys(cfg, _INIT))
+    return engine
+
+
+def seed_keys(cfg: Config, purpose: int, chunk: int = 0):
+    """One key per seed for ``purpose`` (init, growth, evaluation) at ``chunk``."""
+    return jnp.stack([jax.random.fold_in(jax.random.fold_in(jax.random.PRNGKey(cfg.seed + i), purpose), chunk)
+                      for i in range(cfg.seeds)])
+
+
+def read_config(run_dir: Path) -> Config:
+    path = Path(run_dir) / CONFIG
     if not path.exists():
         raise CheckpointError(f"{run_dir} is not a run directory (no {CONFIG}); train one with "
                               f"`discodance train --out {run_dir}`")
@@ -68,22 +84,38 @@ def open_run(run_dir: str | Path) -> Run:
         values = json.loads(path.read_text())
     except json.JSONDecodeError as err:
         raise CheckpointError(f"{path} is not valid JSON ({err}); restore it or start a new run") from None
-    cfg = Config.from_dict(values)
+    try:
+        return Config.from_dict(values)
+    except ConfigError as err:
+        raise CheckpointError(f"{path} cannot be read by this version of discodance: {err}") from None
+
+
+def open_run(run_dir: str | Path, lock: bool = False) -> Run:
+    """Open an existing run directory (for resume, eval and plot); ``lock``: for writing."""
+    run_dir = Path(run_dir)
+    cfg = read_config(run_dir)
+    held = rundir.RunLock(run_dir).acquire() if lock else None
     env = make_env(cfg)
-    return Run(dir=run_dir, cfg=cfg, env=env, engine=make_engine(cfg, env))
+    return Run(dir=run_dir, cfg=cfg, env=env, engine=build_engine(cfg, env), lock=held)
 
 
 def new_run(cfg: Config, run_dir: str | Path) -> Run:
-    """Create a run directory and write its resolved config."""
+    """Create a run directory, lock it and write its resolved config."""
     run_dir = Path(run_dir)
+    if run_dir.exists() and not run_dir.is_dir():
+        raise ConfigError(f"--out {run_dir} is a file; give a folder for the run (it is created if missing)")
     if (run_dir / CONFIG).exists():
         raise ConfigError(f"{run_dir} already holds a run; continue it with `discodance train --resume {run_dir}` "
                           f"or choose another --out")
     env = make_env(cfg)  # fail on a bad env or setting before creating anything
-    engine = make_engine(cfg, env)
+    engine = build_engine(cfg, env)
     run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / CONFIG).write_text(cfg.to_json() + "\n")
-    return Run(dir=run_dir, cfg=cfg, env=env, engine=engine)
+    held = rundir.RunLock(run_dir).acquire()
+    if (run_dir / CONFIG).exists():  # another process made it in the meantime
+        held.release()
+        raise ConfigError(f"{run_dir} already holds a run; continue it with `discodance train --resume {run_dir}`")
+    rundir.write_text(run_dir / CONFIG, cfg.to_json() + "\n")
+    return Run(dir=run_dir, cfg=cfg, env=env, engine=engine, lock=held)
 
 
 def load_state(run: Run):
@@ -114,14 +146,19 @@ class Trainer:
         self.next_eval = meta["next_eval"]
         self.next_checkpoint = meta["next_checkpoint"]
         self.last_checkpoint_steps = meta.get("env_steps")
+        self.saved_chunk = meta["chunk"] if "env_steps" in meta else None  # the chunk of the last checkpoint
         self._stop_requested = False
 
     @classmethod
     def start(cls, cfg: Config, run_dir) -> "Trainer":
         run = new_run(cfg, run_dir)
-        state = run.engine.init(run.keys(_INIT))
-        if run.engine.warmup_episodes:
-            state = run.engine.warmup(state)
+        try:
+            state = run.engine.init(run.keys(_INIT))
+            if run.engine.warmup_episodes:
+                state = run.engine.warmup(state)
+        except BaseException:
+            run.close()
+            raise
         meta = {"chunk": 0, "next_eval": cfg.eval_every, "next_checkpoint": cfg.checkpoint_every}
         trainer = cls(run, state, meta)
         trainer.log = RunLog(run.dir, run.seeds)
@@ -130,15 +167,21 @@ class Trainer:
     @classmethod
     def resume(cls, run_dir, steps: int | None = None) -> "Trainer":
         """Continue a run from its last checkpoint; ``steps`` raises its budget."""
-        run = open_run(run_dir)
-        if steps is not None and steps != run.cfg.steps:
-            if steps < run.cfg.steps:
-                raise ConfigError(f"--steps {steps:,} is below the run's budget of {run.cfg.steps:,}; a budget can "
-                                  f"only grow on resume")
-            run.cfg = run.cfg.replace(steps=steps)
-            run.engine = make_engine(run.cfg, run.env)
-            (run.dir / CONFIG).write_text(run.cfg.to_json() + "\n")
-        state, meta = load_state(run)
+        run = open_run(run_dir, lock=True)
+        try:
+            if steps is not None and steps != run.cfg.steps:
+                if steps < run.cfg.steps:
+                    raise ConfigError(f"--steps {steps:,} is below the run's budget of {run.cfg.steps:,}; a budget "
+                                      f"can only grow on resume")
+                if ckpt.find(run.dir) is None:  # refuse a run without checkpoint before changing its config
+                    load_state(run)
+                run.cfg = run.cfg.replace(steps=steps)
+                run.engine = build_engine(run.cfg, run.env)
+                rundir.write_text(run.dir / CONFIG, run.cfg.to_json() + "\n")
+            state, meta = load_state(run)
+        except BaseException:
+            run.close()
+            raise
         trainer = cls(run, state, meta)
         trainer.log = RunLog(run.dir, run.seeds, resume_after_chunk=meta["chunk"], resume_steps=meta["env_steps"])
         return trainer
@@ -172,11 +215,14 @@ class Trainer:
                     self.save()
                 if self._stop_requested:
                     raise KeyboardInterrupt
+            if self.saved_chunk != self.chunk:  # every run ends with a checkpoint, so it can be extended
+                self.save()
+            return self.final_evaluation()
         finally:
             signal.signal(signal.SIGINT, previous)
             display.close()
             self.log.close()
-        return self.final_evaluation()
+            self.run.close()
 
     def _on_interrupt(self, signum, frame):
         if self._stop_requested:  # a second Ctrl-C: stop now
@@ -222,7 +268,7 @@ class Trainer:
         meta = {"chunk": self.chunk, "next_eval": self.next_eval, "next_checkpoint": self.next_checkpoint,
                 "env_steps": steps, "seeds": self.run.seeds, "time": time.time()}
         ckpt.save(self.run.dir, jax.device_get(self.state), meta)
-        self.last_checkpoint_steps = steps
+        self.last_checkpoint_steps, self.saved_chunk = steps, self.chunk
 
     def final_evaluation(self) -> dict:
         return write_eval(self.run, self.state, evaluate(self.run, self.state, self.chunk))
@@ -244,7 +290,7 @@ def write_eval(run: Run, state, result: dict, out: Path | None = None) -> dict:
         "n_skills": [int(n) for n in np.asarray(result["active"]).sum(-1)],
         "eval_episodes": run.cfg.eval_episodes, "deterministic": run.cfg.eval_deterministic,
     }
-    (out / "eval.json").write_text(json.dumps(summary, indent=2) + "\n")
+    rundir.write_json(out / EVAL, summary)  # last: a sweep takes eval.json for "done"
     return summary
 
 
@@ -258,7 +304,8 @@ def skill_rollouts(run: Run, state, result: dict) -> dict:
 
 def save_rollouts(folder: Path, rollouts: dict) -> None:
     # float16 positions halve the file; they are drawn, never measured (coverage is in eval.json)
-    np.savez_compressed(folder / ROLLOUTS, **{**rollouts, "positions": rollouts["positions"].astype(np.float16)})
+    arrays = {**rollouts, "positions": rollouts["positions"].astype(np.float16)}
+    rundir.replace_atomically(Path(folder) / ROLLOUTS, lambda f: np.savez_compressed(f, **arrays))
 
 
 def load_rollouts(run: Run) -> dict:
@@ -284,22 +331,18 @@ def load_rollouts(run: Run) -> dict:
 def write_figures(run: Run, rollouts: dict, out: Path) -> list[Path]:
     """The paper-style skills figure and the coverage curve of a run, as PNG files in ``out``."""
     from discodance.eval import plots
-    from discodance.train.logger import read_table
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     titles = [f"seed {s}: {c:.1f}% coverage, {int(a.sum())} skills"
               for s, c, a in zip(run.seeds, rollouts["coverage"], rollouts["active"])]
     steps = int(rollouts["env_steps"].max())
-    what = "(guide skill in bold red)" if run.cfg.guide else ""
-    tree = {}
-    if run.cfg.method == "upside":  # each node's own part, its directed part's end dotted
-        tree = {"start": run.engine.max_depth * run.engine.directed, "node_ends": run.engine.directed}
-        what = "(each node's own part; dots end its directed part)"
+    what, hints = methods.get(run.cfg.method).figure_hints(run.cfg)
     written = [plots.skills_figure(run.env, rollouts["positions"], rollouts["active"], rollouts["guides"], titles,
-                                   out / "skills.png", suptitle=f"{run.cfg.method} on {run.cfg.env} after "
-                                   f"{steps:,} env steps {what}", **tree)]
-    curve = plots.coverage_curve(read_table(run.dir / "coverage.csv"), out / "coverage.png", label=run.cfg.method)
+                                   out / rundir.SKILLS_FIGURE, suptitle=f"{run.cfg.method} on {run.cfg.env} after "
+                                   f"{steps:,} env steps {what}", **hints)]
+    curve = plots.coverage_curve(rundir.read_table(run.dir / rundir.COVERAGE), out / rundir.COVERAGE_FIGURE,
+                                 label=run.cfg.method)
     return written + ([curve] if curve else [])
 
 

@@ -22,3 +22,7 @@ class CheckpointError(DiscoDanceError):
 
 class TrainingDiverged(DiscoDanceError):
     """A NaN or infinity appeared in training; the last good checkpoint is kept."""
+
+
+class RunLocked(DiscoDanceError):
+    """The run directory is being written by another process."""

@@ -4,35 +4,56 @@ steps from its parent's end state followed by a *diffusing* part of H uniform ra
 
 * Executing a node runs its ancestors' directed parts in order, then its own (Appendix F).
 * The discriminator tells a node from its siblings on diffusing-part states; the policy is
-  rewarded there (``agents/objectives.py: Upside``).
+  rewarded there (``objectives/upside.py``).
 * The tree grows one parent at a time. The parent gets N_start children. Every
-  ``upside_phase`` steps: while every child is discriminable (accuracy >= eta) a child is
+  ``upside.phase`` steps: while every child is discriminable (accuracy >= eta) a child is
   added, up to N_max; once one is not, the least discriminable child is removed (phase after
   phase, adding no more). A parent's children are final when all meet eta and no child can
   be added; they are frozen (a copy of the policy is kept for each), the replay starts afresh
   for the next group, and the leaf with the highest accuracy becomes the next parent.
 
 The tree's rules are pure functions (``choose_parent``, ``tree_step``, ``path_to_node``),
-unit-tested in ``tests/test_upside.py``.
+unit-tested in ``tests/test_upside.py``; ``UpsideLoop`` runs them in the training program.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 
 from discodance.agents.sac import act
+from discodance.methods.base import Method, require
+from discodance.objectives.upside import DIFFUSING, Upside
 from discodance.skills import skillset as sk
-from discodance.train.engine import Engine, TrainState, _select
 
 ADD, REMOVE, FINALISE, WAIT = 0, 1, 2, 3  # the decisions of tree_step
+
+
+@dataclass
+class Settings:
+    T: int = 5
+    """Steps of a node's directed part (paper: 5 on the 2D mazes)."""
+    H: int = 5
+    """Uniform random steps of a node's diffusing part (paper: 5 on the 2D mazes)."""
+    eta: float = 0.5
+    """The discriminability every child must reach."""
+    n_start: int = 2
+    """Children a parent starts with, N_start."""
+    n_max: int = 8
+    """Children a parent can have, N_max."""
+    phase: int = 50_000
+    """Env steps of training between two decisions on the children (not in the papers)."""
+    max_depth: int = 20
+    """The deepest a node may lie (bounds the length of an evaluation trajectory)."""
 
 
 class Tree(NamedTuple):
     frozen: jax.Array        # (K,) bool: final nodes, never trained again
     depth: jax.Array         # (K,) int32: 1 for children of the start
+    parent: jax.Array        # (K,) int32: each node's parent; -1: the start
     actors: dict             # frozen copy of the policy per node (K, ...)
     init_rows: dict          # each slot's initial skill rows (actor, critic), to start new nodes fresh
     group_parent: jax.Array  # () int32: the node whose children are being trained; -1: the start
@@ -44,12 +65,19 @@ class Tree(NamedTuple):
 # ---------------------------------------------------------------------------------- the tree's rules
 
 def training_group(skills: sk.SkillSet, tree: Tree):
+    """The nodes being trained: the children of ``tree.group_parent``, siblings of each other."""
     return skills.active & ~tree.frozen
+
+
+def group_view(skills: sk.SkillSet, tree: Tree) -> sk.SkillSet:
+    """The skill set as the discriminator sees it: the training group alone."""
+    group = training_group(skills, tree)
+    return skills._replace(active=group, n_active=group.sum().astype(jnp.int32))
 
 
 def leaves(skills: sk.SkillSet, tree: Tree):
     """Final nodes without active children."""
-    has_child = jax.vmap(lambda j: (skills.active & (skills.parent == j)).any())(jnp.arange(skills.active.shape[0]))
+    has_child = jax.vmap(lambda j: (skills.active & (tree.parent == j)).any())(jnp.arange(skills.active.shape[0]))
     return skills.active & tree.frozen & ~has_child
 
 
@@ -84,18 +112,18 @@ def add_children(skills: sk.SkillSet, tree: Tree, parent, n: int):
     new = new & (parent >= -1)  # -2: no parent to expand
     depth_below = jnp.where(parent >= 0, tree.depth[jnp.maximum(parent, 0)], 0) + 1
     skills = skills._replace(active=skills.active | new, n_active=(skills.active | new).sum().astype(jnp.int32),
-                             parent=jnp.where(new, parent, skills.parent),
                              accuracy_fifo=jnp.where(new[:, None], 0.0, skills.accuracy_fifo),
                              fifo_next=jnp.where(new, 0, skills.fifo_next), growths=skills.growths + 1)
-    return skills, tree._replace(depth=jnp.where(new, depth_below, tree.depth)), new
+    tree = tree._replace(depth=jnp.where(new, depth_below, tree.depth), parent=jnp.where(new, parent, tree.parent))
+    return skills, tree, new
 
 
-def path_to_node(skills: sk.SkillSet, node, max_depth: int):
+def path_to_node(tree: Tree, node, max_depth: int):
     """The ancestors of ``node`` from the start down to its parent, (max_depth,) padded with
     -1 at the end; and the number of ancestors."""
     def up(carry, _):
         current, ancestors = carry
-        parent = jnp.where(current >= 0, skills.parent[jnp.maximum(current, 0)], -1)
+        parent = jnp.where(current >= 0, tree.parent[jnp.maximum(current, 0)], -1)
         return (parent, ancestors), parent
 
     _, chain = jax.lax.scan(up, (node, 0), None, length=max_depth)  # parent, grandparent, ... then -1s
@@ -105,88 +133,95 @@ def path_to_node(skills: sk.SkillSet, node, max_depth: int):
     return path.astype(jnp.int32), n
 
 
-# ---------------------------------------------------------------------------------- the engine
+def _fresh_rows(params: dict, init_rows, new) -> dict:
+    """Give the slots in ``new`` their initial skill rows back (a fresh policy for new nodes)."""
+    trunk = params["trunk"]
+    return {**params, "trunk": {**trunk, "skill": jnp.where(new[:, None], init_rows, trunk["skill"])}}
 
-class UpsideEngine(Engine):
-    """Training, growth and evaluation of an UPSIDE skill tree (the rest as ``Engine``)."""
 
-    tagged = True  # the replay marks diffusing-part transitions
+# ---------------------------------------------------------------------------------- the loop
 
-    def __init__(self, cfg, env):
-        self.directed, self.diffusing = cfg.upside_T, cfg.upside_H
-        self.max_depth = cfg.upside_max_depth
-        super().__init__(cfg, env)
-        self.T = self.directed + self.diffusing  # a node's own part: what the replay and updates see
-        self.warmup_episodes = -(-cfg.seed_steps // self.T)
-        self.episodes_per_chunk = max(1, -(-cfg.check_every // self.T))
+class UpsideLoop:
+    """Training, growth and evaluation of an UPSIDE skill tree, on the engine's ``Pieces``."""
 
-    def _init(self, key) -> TrainState:
-        state = super()._init(key)
-        cfg, capacity = self.cfg, self.capacity
+    def __init__(self, pieces):
+        self.p = pieces
+        self.s = pieces.cfg.own
+        self.directed, self.max_depth = self.s.T, self.s.max_depth
+        self.segment_length = self.s.T + self.s.H  # a node's own part: what the replay and updates see
+
+    def init(self, key):
+        p, capacity = self.p, self.p.capacity
+        state = p.init_state(key)
         skills = state.skills._replace(active=jnp.zeros(capacity, bool), n_active=jnp.int32(0))
         actor, critic = state.agent.actor, state.agent.critic
         tree = Tree(frozen=jnp.zeros(capacity, bool), depth=jnp.zeros(capacity, jnp.int32),
-                    actors=jax.tree.map(lambda p: jnp.broadcast_to(p, (capacity,) + p.shape), actor),
+                    parent=jnp.full((capacity,), -1, jnp.int32),
+                    actors=jax.tree.map(lambda q: jnp.broadcast_to(q, (capacity,) + q.shape), actor),
                     init_rows={"actor": actor["trunk"]["skill"], "critic": critic["trunk"]["skill"]},
                     group_parent=jnp.int32(-1), last_change=jnp.int32(0), pruning=jnp.asarray(False),
                     finished=jnp.asarray(False))
-        skills, tree, _ = add_children(skills, tree, jnp.int32(-1), cfg.upside_n_start)
-        return state._replace(skills=skills, tree=tree)
+        skills, tree, _ = add_children(skills, tree, jnp.int32(-1), self.s.n_start)
+        return state._replace(skills=skills, method_state=tree)
 
     # ------------------------------------------------------------------ episodes
-    def _node_actor(self, state: TrainState, agent, node):
+    def _node_actor(self, state, agent, node):
         """The policy that executes ``node``: its frozen copy, or the live actor while trained."""
-        frozen = jax.tree.map(lambda p: p[node], state.tree.actors)
-        return jax.tree.map(lambda f, a: jnp.where(state.tree.frozen[node], f, a), frozen, agent.actor)
+        tree = state.method_state
+        frozen = jax.tree.map(lambda q: q[node], tree.actors)
+        return jax.tree.map(lambda f, a: jnp.where(tree.frozen[node], f, a), frozen, agent.actor)
 
-    def _ancestor_part(self, state: TrainState, ancestor, env_state, key):
+    def _ancestor_part(self, state, ancestor, env_state, key):
         """One ancestor's directed part with its frozen policy (a no-op for ancestor -1)."""
-        actor = jax.tree.map(lambda p: p[jnp.maximum(ancestor, 0)], state.tree.actors)
+        env, r = self.p.env, self.p.r
+        actor = jax.tree.map(lambda q: q[jnp.maximum(ancestor, 0)], state.method_state.actors)
 
         def step(es, k):
-            moved = self.env.step(es, act(actor, es.obs, jnp.maximum(ancestor, 0), k, self.r))
+            moved = env.step(es, act(actor, es.obs, jnp.maximum(ancestor, 0), k, r))
             es = jax.tree.map(lambda n, o: jnp.where(ancestor >= 0, n, o), moved, es)
-            return es, self.env.position(es.obs)
+            return es, env.position(es.obs)
 
         return jax.lax.scan(step, env_state, jax.random.split(key, self.directed))
 
-    def _run_ancestors(self, state: TrainState, env_state, node, key):
+    def _run_ancestors(self, state, env_state, node, key):
         """Execute ``node``'s ancestors' directed parts in order; returns the state at the
         node's start and the number of ancestors (a loop as long as the path)."""
-        path, n = path_to_node(state.skills, node, self.max_depth)
+        path, n = path_to_node(state.method_state, node, self.max_depth)
         keys = jax.random.split(key, self.max_depth)
         env_state = jax.lax.fori_loop(
             0, n, lambda i, es: self._ancestor_part(state, path[i], es, keys[i])[0], env_state)
         return env_state, n
 
-    def _episode(self, state: TrainState, random_actions: bool, learn: bool):
-        cfg = self.cfg
-        live = state.env_steps < cfg.steps
+    def episode(self, state, random_actions: bool, learn: bool):
+        p = self.p
+        live = state.env_steps < p.cfg.steps
         key, k_reset, k_node, k_path, k_steps, k_rest = jax.random.split(state.key, 6)
-        group = training_group(state.skills, state.tree)
-        node = jax.random.categorical(k_node, jnp.where(group, 0.0, -jnp.inf)).astype(jnp.int32)
-        env_state, n_ancestors = self._run_ancestors(state, self.env.reset(k_reset), node, k_path)
-        env_state, agent, replay, sums, n_updates = self._segment(
-            env_state, state.agent, state.replay, state.skills, node, self.T, (k_steps, k_rest), live,
-            random_actions, learn, directed=self.directed)
-        q_final = self.objective.accuracy(agent.objective, env_state.obs, node, state.skills)
+        view = group_view(state.skills, state.method_state)
+        node = jax.random.categorical(k_node, jnp.where(view.active, 0.0, -jnp.inf)).astype(jnp.int32)
+        env_state, n_ancestors = self._run_ancestors(state, p.env.reset(k_reset), node, k_path)
+        env_state, agent, objective, replay, sums, n_updates = p.segment(
+            state, env_state, node, self.segment_length, (k_steps, k_rest), live, random_actions, learn,
+            directed=self.directed, skills=view)
+        q_final = p.objective.accuracy(objective, env_state.obs, node, view)
         skills = sk.record_episode(state.skills, node, q_final)
-        steps = n_ancestors * self.directed + self.T
-        learned = (agent, skills, state.env_steps + steps, state.updates + n_updates, state.episodes + 1)
-        before = (state.agent, state.skills, state.env_steps, state.updates, state.episodes)
-        agent, skills, env_steps, updates, episodes = _select(live, learned, before)
+        steps = n_ancestors * self.directed + self.segment_length
+        learned = (agent, objective, skills, state.env_steps + steps, state.updates + n_updates, state.episodes + 1)
+        before = (state.agent, state.objective, state.skills, state.env_steps, state.updates, state.episodes)
+        agent, objective, skills, env_steps, updates, episodes = jax.tree.map(
+            lambda n, o: jnp.where(live, n, o), learned, before)
         sums = jax.tree.map(lambda v: v * live, sums)
-        return state._replace(agent=agent, skills=skills, replay=replay, key=key, env_steps=env_steps,
-                              updates=updates, episodes=episodes), (sums, n_updates * live)
+        return state._replace(agent=agent, objective=objective, skills=skills, replay=replay, key=key,
+                              env_steps=env_steps, updates=updates, episodes=episodes), (sums, n_updates * live)
 
     # ------------------------------------------------------------------ growing the tree
-    def _needs_growth(self, state: TrainState):
-        live = state.env_steps < self.cfg.steps
-        return live & ~state.tree.finished & (state.env_steps - state.tree.last_change >= self.cfg.upside_phase)
+    def needs_growth(self, state):
+        tree = state.method_state
+        live = state.env_steps < self.p.cfg.steps
+        return live & ~tree.finished & (state.env_steps - tree.last_change >= self.s.phase)
 
-    def _grow(self, state: TrainState, need, key):
-        cfg, skills, tree, agent = self.cfg, state.skills, state.tree, state.agent
-        decision, worst = tree_step(skills, tree, cfg.upside_eta, cfg.upside_n_max)
+    def grow(self, state, need, key):
+        s, skills, tree, agent = self.s, state.skills, state.method_state, state.agent
+        decision, worst = tree_step(skills, tree, s.eta, s.n_max)
         # ADD: one more child under the group's parent
         added_skills, added_tree, new = add_children(skills, tree, tree.group_parent, 1)
         # REMOVE: the least discriminable child
@@ -197,12 +232,14 @@ class UpsideEngine(Engine):
             lambda f, a: jnp.where(group.reshape((-1,) + (1,) * a.ndim), a[None], f), tree.actors, agent.actor))
         parent = choose_parent(skills, frozen_tree, self.max_depth)
         grown_skills, grown_tree, grown_new = add_children(skills, frozen_tree._replace(group_parent=parent),
-                                                           parent, cfg.upside_n_start)
+                                                           parent, s.n_start)
         finished = (parent < 0) | ~grown_new.any()
         grown_tree = grown_tree._replace(finished=finished, pruning=jnp.asarray(False))
 
-        pick = lambda *options: jax.tree.map(lambda a, r, f: jnp.where(decision == ADD, a, jnp.where(
-            decision == REMOVE, r, f)), *options)
+        def pick(*options):
+            return jax.tree.map(lambda a, r, f: jnp.where(decision == ADD, a, jnp.where(decision == REMOVE, r, f)),
+                                *options)
+
         skills = pick(added_skills, removed, grown_skills)
         tree = pick(added_tree, tree._replace(pruning=jnp.asarray(True)), grown_tree)
         new = jnp.where(decision == ADD, new, jnp.where(decision == FINALISE, grown_new, False))
@@ -214,24 +251,26 @@ class UpsideEngine(Engine):
         finalised = decision == FINALISE
         replay = state.replay._replace(next=jnp.where(finalised, 0, state.replay.next),
                                        size=jnp.where(finalised, 0, state.replay.size))
-        grown = state._replace(agent=agent, skills=skills, tree=tree, replay=replay)
-        fields = ("agent", "skills", "tree", "replay")
-        picked = _select(need, tuple(getattr(grown, f) for f in fields), tuple(getattr(state, f) for f in fields))
         expanded = jnp.where(decision == FINALISE, parent, tree.group_parent)
-        return state._replace(**dict(zip(fields, picked))), {"guide": expanded, "search_steps": 0 * need}
+        grown = (agent, skills, tree, replay)
+        agent, skills, tree, replay = jax.tree.map(lambda n, o: jnp.where(need, n, o), grown,
+                                                   (state.agent, state.skills, state.method_state, state.replay))
+        return (state._replace(agent=agent, skills=skills, method_state=tree, replay=replay),
+                {"guide": expanded, "search_steps": 0 * need})
 
     # ------------------------------------------------------------------ evaluation
-    def _evaluate(self, state: TrainState, key):
+    def evaluate(self, state, key):
         """``eval_episodes`` executions of every node: ancestors, own directed part, diffusing
         part. Positions (K, E, max_depth * T + T + H + 1, d); a node with fewer ancestors
         stays put at its start for the unused ancestor steps."""
-        nodes = jnp.repeat(jnp.arange(self.capacity), self.cfg.eval_episodes)
+        p, env = self.p, self.p.env
+        nodes = jnp.repeat(jnp.arange(p.capacity), p.cfg.eval_episodes)
         keys = jax.random.split(key, nodes.shape[0])
 
         def execute(node, k):
             k_reset, k_path, k_own = jax.random.split(k, 3)
-            start = self.env.reset(k_reset)
-            path, _ = path_to_node(state.skills, node, self.max_depth)
+            start = env.reset(k_reset)
+            path, _ = path_to_node(state.method_state, node, self.max_depth)
             env_state, path_positions = jax.lax.scan(
                 lambda es, xs: self._ancestor_part(state, xs[0], es, xs[1]), start,
                 (path, jax.random.split(k_path, self.max_depth)))
@@ -241,21 +280,55 @@ class UpsideEngine(Engine):
             def step(es, xs):
                 t, kk = xs
                 k_act, k_random = jax.random.split(kk)
-                a = act(actor, es.obs, node, k_act, self.r, self.cfg.eval_deterministic)
-                a = jnp.where(t >= self.directed, jax.random.uniform(k_random, a.shape, minval=-self.r,
-                                                                     maxval=self.r), a)
-                es = self.env.step(es, a)
-                return es, self.env.position(es.obs)
+                a = act(actor, es.obs, node, k_act, p.r, p.cfg.eval_deterministic)
+                a = jnp.where(t >= self.directed, p.random_action(k_random), a)
+                es = env.step(es, a)
+                return es, env.position(es.obs)
 
-            _, own = jax.lax.scan(step, env_state, (jnp.arange(self.T), jax.random.split(k_own, self.T)))
-            first = self.env.position(start.obs)[None]
+            _, own = jax.lax.scan(step, env_state, (jnp.arange(self.segment_length),
+                                                    jax.random.split(k_own, self.segment_length)))
+            first = env.position(start.obs)[None]
             return jnp.concatenate([first, path_positions, own], 0)
 
         positions = jax.vmap(execute)(nodes, keys)
-        return positions.reshape(self.capacity, self.cfg.eval_episodes, positions.shape[1], -1)
+        return positions.reshape(p.capacity, p.cfg.eval_episodes, positions.shape[1], -1)
 
 
-def _fresh_rows(params: dict, init_rows, new) -> dict:
-    """Give the slots in ``new`` their initial skill rows back (a fresh policy for new nodes)."""
-    trunk = params["trunk"]
-    return {**params, "trunk": {**trunk, "skill": jnp.where(new[:, None], init_rows, trunk["skill"])}}
+class UpsideMethod(Method):
+    name = "upside"
+    summary = ("a tree of directed skills", "a discriminator among siblings, on the diffusing part", "none",
+               "tree growth")
+    objective_type = Upside
+    Settings = Settings
+    replay_columns = (DIFFUSING,)
+
+    def preset(self, level):
+        # a tree of up to 100 nodes (the skills setting is unused)
+        return {"skills": 2, "max_skills": 100, "guide": False, "grow": False, "priority": "uniform"}
+
+    def validate(self, cfg):
+        s = cfg.own
+        require(not (cfg.guide or cfg.grow),
+                "upside grows its own tree: guidance and skill-set growth do not apply (set guide=false grow=false)")
+        super().validate(cfg)
+        require(0 < s.eta < 1, f"upside.eta must lie in (0, 1), got {s.eta}")
+        require(s.n_start <= s.n_max <= cfg.max_skills,
+                f"upside needs 1 <= upside.n_start <= upside.n_max <= max_skills, got {s.n_start}, {s.n_max}, "
+                f"{cfg.max_skills}")
+        require(cfg.update_every <= s.T + s.H,
+                f"update_every={cfg.update_every} exceeds a node's {s.T + s.H} own steps (upside.T + upside.H): "
+                f"no update would ever run; lower update_every")
+
+    def objective(self, cfg, feature_dim, capacity, features):
+        return Upside(feature_dim, capacity, cfg.hidden_dim, cfg.lr, features)
+
+    def make_loop(self, pieces):
+        return UpsideLoop(pieces)
+
+    def figure_hints(self, cfg, pieces=None):
+        # each node's own part, its directed part's end dotted
+        return ("(each node's own part; dots end its directed part)",
+                {"start": cfg.own.max_depth * cfg.own.T, "node_ends": cfg.own.T})
+
+
+METHOD = UpsideMethod()

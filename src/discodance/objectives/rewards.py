@@ -4,7 +4,7 @@ DISCO-DANCE (the paper):
 
 * ``diayn_reward``   r_skill = log q(z|s') - log p(z)                    (Eq. 2, Algorithm 1)
 * ``gaussian_kl``    KL( pi(.|s, z) || pi_guide(.|s, z*) ) in closed form (Eq. 5)
-* ``guide_weight``   1(q(z) <= eps) (1 - q(z))                           (Eq. 5)
+* ``guide_weight``   1(q(z) <= eps) (1 - q(z))      (Eq. 5; skills/skillset.py, the skill set's rule)
 * ``guide_reward``   r_guide = -alpha * weight * KL                      (Eq. 5, Appendix A)
 
 The baselines (paper Section 2.2 and 4.1; docs/algorithms/):
@@ -24,6 +24,8 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from discodance.skills.skillset import guide_weight  # noqa: F401  (Eq. 5's weight, listed above)
+
 
 def diayn_reward(log_q_z, n_skills):
     """DIAYN's skill reward: log q(z|s') - log p(z) with the uniform prior p(z) = 1/n."""
@@ -37,15 +39,15 @@ def gaussian_kl(mu_p, log_std_p, mu_q, log_std_q):
     return 0.5 * (var_ratio + mean_term - 1.0).sum(-1) + (log_std_q - log_std_p).sum(-1)
 
 
-def guide_weight(accuracy, epsilon):
-    """How strongly a skill is guided: 1(q <= eps) (1 - q). Converged skills (q > eps) get 0,
-    and the less discriminable a skill, the more it is pulled towards the guide."""
-    return jnp.where(accuracy <= epsilon, 1.0 - accuracy, 0.0)
-
-
 def guide_reward(weight, kl, coef):
     """The guide reward, already scaled by the guide coefficient alpha: -alpha * weight * KL."""
     return -coef * weight * kl
+
+
+def release_kl_clamp(kl):
+    """The release's KL shaping: clamp to [1, 100], then every value up to 10 becomes 1."""
+    kl = jnp.clip(kl, 1.0, 100.0)
+    return jnp.where(kl <= 10.0, 1.0, kl)
 
 
 def disagreement(probs):
@@ -58,17 +60,18 @@ def disagreement(probs):
 
 
 def smm_reward(state_surprise, n_skills, log_q_z, state_coef, latent_coef, predictor_coef, urlb_sign=False):
-    """SMM's reward (Lee et al., 2019, Eq. 3) with the uniform target p*(s) dropped:
+    """SMM's reward (Lee et al., 2019, Eq. 3) with the uniform target p*(s) dropped, as the two
+    terms of paper Eq. 4, (r_skill, r_explore):
 
-        r = c_s (-log rho(s|z)) + c_z (-log p(z)) + c_zs log q(z|s)
+        r_explore = c_s (-log rho(s|z))          r_skill = c_z (-log p(z)) + c_zs log q(z|s)
 
     ``state_surprise`` is the VAE's per-sample loss, standing in for -log rho(s|z); -log p(z)
     = log n. URLB adds the predictor's cross-entropy instead, i.e. -log q(z|s) (URLB issue
     #29): ``urlb_sign=True`` reproduces that.
     """
     predictor = -log_q_z if urlb_sign else log_q_z
-    return state_coef * state_surprise + latent_coef * jnp.log(jnp.asarray(n_skills, jnp.float32)) \
-        + predictor_coef * predictor
+    skill = latent_coef * jnp.log(jnp.asarray(n_skills, jnp.float32)) + predictor_coef * predictor
+    return skill, state_coef * state_surprise
 
 
 def lsd_reward(phi_s, phi_next, skill_vector):

@@ -4,6 +4,12 @@ A run's configuration is built in three layers (see ``discodance.presets``):
 the defaults below, the paper's preset for the (method, environment) pair, then the
 user's ``--set key=value`` overrides. The resolved result is saved as ``config.json``
 in the run directory.
+
+The settings below are those of every method: the run, the environment, the SAC core, the
+skill set and DISCO-DANCE's guidance (which any method with a skill accuracy can use). A
+method's own settings are a dataclass in its module (``methods/<name>.py: Settings``), held
+in ``Config.own``, named ``<method>.<field>`` on the command line (``--set disdain.members=10``)
+and nested under the method's name in config.json.
 """
 
 from __future__ import annotations
@@ -13,9 +19,10 @@ import difflib
 import json
 from dataclasses import dataclass
 
-from discodance.errors import ConfigError
-
-from discodance.methods import CONTINUOUS, METHODS
+from discodance import methods
+from discodance.core.errors import ConfigError
+from discodance.skills.guide_selection import DENSITIES
+from discodance.skills.skillset import PRIORITIES
 
 
 @dataclass
@@ -115,48 +122,6 @@ class Config:
     kl_clamp: bool = False
     """Release quirk: clamp the KL to [1, 100] and set values below 10 to 1."""
 
-    # --- the baselines (docs/algorithms/) ----------------------------------------------------
-    disdain_members: int = 40
-    """DISDAIN: discriminators in the ensemble (paper: 40 on the 2D mazes)."""
-    disdain_coef: float = 100.0
-    """DISDAIN: lambda, the weight of the ensemble disagreement (paper: 100 on the 2D mazes)."""
-    smm_state_coef: float = 0.1
-    """SMM: c_s, the weight of the density (state entropy) term (paper: 0.1 on the 2D mazes)."""
-    smm_latent_coef: float = 1.0
-    """SMM: c_z, the weight of the latent entropy log n."""
-    smm_predictor_coef: float = 1.0
-    """SMM: c_zs, the weight of the skill predictor's term."""
-    smm_urlb_sign: bool = False
-    """SMM: add the predictor's cross-entropy as URLB does (issue #29) instead of SMM's +log q(z|s)."""
-    smm_vae_lr: float = 1e-2
-    """SMM: the VAE's learning rate (URLB)."""
-    smm_predictor_lr: float = 1e-3
-    """SMM: the skill predictor's learning rate (URLB)."""
-    smm_vae_hidden: int = 150
-    """SMM: width of the VAE's layers (URLB)."""
-    smm_vae_code: int = 128
-    """SMM: the VAE's code size (URLB)."""
-    smm_vae_beta: float = 0.5
-    """SMM: the VAE's KL weight beta (URLB)."""
-    aps_skill_dim: int = 5
-    """APS: dimension of the skills w and the features phi (paper: 5 on the 2D mazes)."""
-    aps_knn_k: int = 10
-    """APS: neighbours of the particle entropy, the point itself included (paper: 10 on the 2D mazes)."""
-    upside_T: int = 5
-    """UPSIDE: steps of a node's directed part (paper: 5 on the 2D mazes)."""
-    upside_H: int = 5
-    """UPSIDE: uniform random steps of a node's diffusing part (paper: 5 on the 2D mazes)."""
-    upside_eta: float = 0.5
-    """UPSIDE: the discriminability every child must reach, eta."""
-    upside_n_start: int = 2
-    """UPSIDE: children a parent starts with, N_start."""
-    upside_n_max: int = 8
-    """UPSIDE: children a parent can have, N_max."""
-    upside_phase: int = 50_000
-    """UPSIDE: env steps of training between two decisions on the children (not in the papers)."""
-    upside_max_depth: int = 20
-    """UPSIDE: the deepest a node may lie (bounds the length of an evaluation trajectory)."""
-
     # --- evaluation, logging, checkpoints -----------------------------------------------------
     eval_every: int = 100_000
     """Environment steps between coverage evaluations during training."""
@@ -167,37 +132,121 @@ class Config:
     checkpoint_every: int = 100_000
     """Environment steps between checkpoints."""
 
+    own: object = None
+    """The method's own settings (``methods/<method>.py: Settings``); None if it has none."""
+
     # ------------------------------------------------------------------------------------------
     def replace(self, **changes) -> "Config":
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
+        """As config.json holds it: the shared settings, then the method's own under its name."""
+        values = {name: getattr(self, name) for name in FIELDS}
+        if self.own is not None:
+            values[self.method] = dataclasses.asdict(self.own)
+        return values
+
+    def to_flat(self) -> dict:
+        """Every setting by its command-line name (``disdain.members``)."""
+        return flatten(self.to_dict())
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict(), indent=2)
 
     @classmethod
     def from_dict(cls, values: dict) -> "Config":
-        check_keys(values)
-        return cls(**values).validated()
+        """A configuration from config.json (of this version or an earlier one)."""
+        return build(migrate(values)).validated()
 
     def validated(self) -> "Config":
         _validate(self)
+        methods.get(self.method).validate(self)
         return self
 
 
-FIELDS = {f.name: f for f in dataclasses.fields(Config)}
-CHOICES = {"method": METHODS, "priority": ("proportional", "softmax", "uniform"),
-           "density": ("knn", "kde", "cells"), "new_skill_init": ("guide", "scratch")}
+FIELDS = {f.name: f for f in dataclasses.fields(Config) if f.name != "own"}
+CHOICES = {"method": methods.METHODS, "priority": PRIORITIES, "density": DENSITIES,
+           "new_skill_init": ("guide", "scratch")}
+# Settings of one method, named <method>_<field> before they moved into the method's module.
+LEGACY = {f"{m.name}_{f.name}": f"{m.name}.{f.name}" for m in methods.REGISTRY.values() if m.Settings
+          for f in dataclasses.fields(m.Settings)}
+
+
+def own_fields(method_name: str) -> dict:
+    settings = methods.get(method_name).Settings
+    return {} if settings is None else {f.name: f for f in dataclasses.fields(settings)}
+
+
+def all_names() -> list[str]:
+    """Every setting's command-line name."""
+    return list(FIELDS) + [f"{m}.{f}" for m in methods.METHODS for f in own_fields(m)]
+
+
+def flatten(values: dict) -> dict:
+    """config.json's layout -> command-line names: {"disdain": {"members": 40}} -> {"disdain.members": 40}."""
+    flat = {}
+    for key, value in values.items():
+        if isinstance(value, dict) and key in methods.REGISTRY:
+            flat.update({f"{key}.{field}": v for field, v in value.items()})
+        else:
+            flat[key] = value
+    return flat
+
+
+def migrate(values: dict) -> dict:
+    """A config.json of an earlier version in this version's names: the baselines' settings,
+    once flat (``disdain_members``), become the method's own (``disdain.members``); those of
+    other methods than the run's, which that version wrote for every run, are dropped."""
+    method = values.get("method", Config.method)
+    out = {}
+    for key, value in values.items():
+        if key in LEGACY:
+            if LEGACY[key].startswith(method + "."):
+                out[LEGACY[key]] = value
+        else:
+            out[key] = value
+    return out
+
+
+def build(values: dict) -> Config:
+    """A Config from settings by name (either layout); unknown names are refused."""
+    values = flatten(values)
+    method = methods.get(values.get("method", Config.method))
+    own = {}
+    for key in [k for k in values if "." in k]:
+        prefix, _, field = key.partition(".")
+        check_keys({key: None})
+        if prefix != method.name:
+            raise ConfigError(f"{key} is a setting of {prefix}, and this run's method is {method.name}; "
+                              f"drop it or set --method {prefix}")
+        own[field] = values.pop(key)
+    check_keys(values)
+    return Config(**values, own=method.Settings(**own) if method.Settings else None)
 
 
 def field_docs() -> dict[str, str]:
-    """Each field's docstring (the string written under it in the class body)."""
+    """Each setting's docstring (the string written under it in its class), by command-line name."""
+    docs = {name: doc for name, doc in _docstrings(Config).items() if name in FIELDS}
+    for method in methods.REGISTRY.values():
+        if method.Settings:
+            docs.update({f"{method.name}.{name}": doc for name, doc in _docstrings(method.Settings).items()})
+    return docs
+
+
+def defaults() -> dict:
+    """Every setting's default by command-line name."""
+    values = {name: getattr(Config, name) for name in FIELDS}
+    for method in methods.REGISTRY.values():
+        if method.Settings:
+            values.update({f"{method.name}.{k}": v for k, v in dataclasses.asdict(method.Settings()).items()})
+    return values
+
+
+def _docstrings(cls) -> dict[str, str]:
     import ast
     import inspect
     import textwrap
-    body = ast.parse(textwrap.dedent(inspect.getsource(Config))).body[0].body
+    body = ast.parse(textwrap.dedent(inspect.getsource(cls))).body[0].body
     return {node.target.id: " ".join(nxt.value.value.split())
             for node, nxt in zip(body, body[1:])
             if isinstance(node, ast.AnnAssign) and isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant)}
@@ -205,16 +254,28 @@ def field_docs() -> dict[str, str]:
 
 def check_keys(values: dict) -> None:
     for key in values:
-        if key not in FIELDS:
-            close = difflib.get_close_matches(key, FIELDS, n=3)
+        if key in LEGACY:
+            raise ConfigError(f"setting {key!r} is now called {LEGACY[key]!r}")
+        known = own_fields(key.partition(".")[0]) if "." in key and key.partition(".")[0] in methods.REGISTRY \
+            else None
+        if ("." in key and (known is None or key.partition(".")[2] not in known)) or ("." not in key
+                                                                                      and key not in FIELDS):
+            close = difflib.get_close_matches(key, all_names(), n=3)
             hint = f" Did you mean {' or '.join(close)}?" if close else ""
             raise ConfigError(f"unknown setting {key!r}.{hint} See `discodance train --list-settings`.")
 
 
-def parse_value(key: str, text: str):
-    """Turn the text of ``--set key=value`` into the field's type."""
+def field_type(key: str):
     check_keys({key: None})
-    kind = FIELDS[key].type
+    if "." in key:
+        method, _, field = key.partition(".")
+        return own_fields(method)[field].type
+    return FIELDS[key].type
+
+
+def parse_value(key: str, text: str):
+    """Turn the text of ``--set key=value`` into the setting's type."""
+    kind = field_type(key)
     try:
         if kind in ("bool", bool):
             lowered = text.strip().lower()
@@ -244,12 +305,11 @@ def apply_overrides(values: dict, pairs: list[str]) -> dict:
 
 
 def _validate(cfg: Config) -> None:
+    """The rules of the shared settings; a method's own rules are its ``validate``."""
     def need(ok: bool, message: str):
         if not ok:
             raise ConfigError(message)
 
-    from discodance.presets import VARIANTS
-    need(cfg.variant in ("",) + tuple(VARIANTS), f"unknown variant {cfg.variant!r}; known: {', '.join(VARIANTS)}")
     for name, choices in CHOICES.items():
         need(getattr(cfg, name) in choices, f"{name}={getattr(cfg, name)!r} is not one of {', '.join(choices)}")
     for name in ("seeds", "steps", "hidden_dim", "batch_size", "replay_size", "update_every", "skills",
@@ -277,14 +337,3 @@ def _validate(cfg: Config) -> None:
     need(not cfg.efficient_walk or cfg.walk_fraction > 0,
          "efficient_walk needs a random walk: set walk_fraction > 0")
     need(not cfg.efficient_walk or cfg.guide, "efficient_walk is a way to choose the guide: it needs guide=true")
-    need(cfg.method not in CONTINUOUS or not (cfg.guide or cfg.grow),
-         f"{cfg.method} has continuous skills: guidance and growth need discrete skills (set guide=false grow=false)")
-    need(cfg.method != "upside" or not (cfg.guide or cfg.grow),
-         "upside grows its own tree: guidance and skill-set growth do not apply (set guide=false grow=false)")
-    need(0 < cfg.upside_eta < 1, f"upside_eta must lie in (0, 1), got {cfg.upside_eta}")
-    need(cfg.method != "upside" or 1 <= cfg.upside_n_start <= cfg.upside_n_max <= cfg.max_skills,
-         "upside needs 1 <= upside_n_start <= upside_n_max <= max_skills")
-    for name in ("disdain_members", "aps_skill_dim", "aps_knn_k", "smm_vae_hidden", "smm_vae_code", "upside_T",
-                 "upside_H", "upside_phase", "upside_max_depth"):
-        need(getattr(cfg, name) >= 1, f"{name} must be at least 1, got {getattr(cfg, name)}")
-    need(cfg.aps_knn_k <= cfg.batch_size, f"aps_knn_k={cfg.aps_knn_k} exceeds the batch size {cfg.batch_size}")

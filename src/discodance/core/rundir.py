@@ -1,0 +1,144 @@
+"""The run directory's files: every name, every write (atomic), the tables, and the lock.
+
+A run is a directory (docs/runs.md). Each file here is written to a temporary name in the
+same folder and renamed over the old one, so a reader (``discodance table``, a sweep deciding
+what is done, a resume after a crash) sees the old file or the new one, never half of one.
+A training process holds the directory's lock; a second writer is refused.
+"""
+
+from __future__ import annotations
+
+import csv
+import datetime
+import fcntl
+import io
+import json
+import os
+import socket
+from pathlib import Path
+
+from discodance.core.errors import RunLocked
+
+CONFIG = "config.json"            # the resolved configuration
+EVAL = "eval.json"                # the final evaluation: the run's result (a sweep's "done" marker)
+ROLLOUTS = "rollouts.npz"         # the rollouts behind eval.json, for figures
+CHECKPOINT = "checkpoint.npz"     # the whole training state
+PREVIOUS = "checkpoint.prev.npz"  # the checkpoint before it
+METRICS = "metrics.csv"           # one row per chunk and seed
+COVERAGE = "coverage.csv"         # one row per evaluation and seed
+EVENTS = "events.csv"             # one row per growth of a seed's skill set
+TABLES = (METRICS, COVERAGE, EVENTS)
+TENSORBOARD = "tb"                # tb/seed_<i>/: TensorBoard events
+SKILLS_FIGURE = "skills.png"
+COVERAGE_FIGURE = "coverage.png"
+LOCK = ".lock"                    # held by the process training the run
+SWEEP = "sweep.json"              # a sweep directory's record of its runs
+
+
+def replace_atomically(path: Path, write, sync: bool = False) -> Path:
+    """Write ``path`` through ``write(file)`` on a temporary file, then rename it into place
+    (``sync``: flushed to disk first, for files that must survive a power cut)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        write(f)
+        if sync:
+            f.flush()
+            os.fsync(f.fileno())
+    os.replace(tmp, path)
+    return path
+
+
+def write_text(path: Path, text: str) -> Path:
+    return replace_atomically(path, lambda f: f.write(text.encode()))
+
+
+def write_json(path: Path, value) -> Path:
+    return write_text(path, json.dumps(value, indent=2) + "\n")
+
+
+def append_rows(path: Path, rows: list[dict]) -> None:
+    """Append rows to a CSV table (a header first if the table is new), atomically."""
+    path = Path(path)
+    old = path.read_bytes() if path.exists() else b""
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=list(rows[0]), lineterminator="\n")
+    if not old:
+        writer.writeheader()
+    writer.writerows(rows)
+    replace_atomically(path, lambda f: f.write(old + text.getvalue().encode()))
+
+
+def truncate_rows(path: Path, last_chunk: int) -> None:
+    """Keep the header and the rows of chunks up to ``last_chunk`` (a resume drops the rows
+    written after its checkpoint)."""
+    path = Path(path)
+    if not path.exists():
+        return
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        return
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(r for r in rows if int(r["chunk"]) <= last_chunk)
+    write_text(path, text.getvalue())
+
+
+def read_table(path: Path) -> list[dict]:
+    """Rows of a run's CSV table with numbers parsed."""
+    if not Path(path).exists():
+        return []
+    with open(path, newline="") as f:
+        return [{k: _number(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def _number(text: str):
+    try:
+        return int(text)
+    except ValueError:
+        try:
+            return float(text)
+        except ValueError:
+            return text
+
+
+class RunLock:
+    """An exclusive lock on a run directory for as long as a process writes it.
+
+    ``fcntl.flock`` on ``.lock``: the kernel releases it when the holder exits, however it
+    exits, so a crashed run never leaves a stale lock. The file names the holder (pid, host,
+    time) for the refusal message.
+    """
+
+    def __init__(self, run_dir: Path):
+        self.path = Path(run_dir) / LOCK
+        self.fd = None
+
+    def acquire(self) -> "RunLock":
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.read(fd, 4096).decode(errors="replace").strip() or "another process"
+            os.close(fd)
+            raise RunLocked(f"{self.path.parent} is in use by {holder}: two processes writing one run "
+                            f"would interleave its checkpoints and tables. Wait for that process to end "
+                            f"(or stop it), or give this one another --out") from None
+        since = datetime.datetime.now().isoformat(timespec="seconds")
+        os.ftruncate(fd, 0)
+        os.write(fd, f"pid {os.getpid()} on host {socket.gethostname()} (since {since})\n".encode())
+        self.fd = fd
+        return self
+
+    def release(self) -> None:
+        if self.fd is not None:
+            os.close(self.fd)  # closing the descriptor drops the flock
+            self.fd = None
+
+    def __enter__(self) -> "RunLock":
+        return self.acquire()
+
+    def __exit__(self, *exc) -> None:
+        self.release()

@@ -1,0 +1,65 @@
+"""The types every layer shares: the environment interface and its state, and a replay batch.
+
+Environments follow Brax's functional convention: ``state = env.reset(key)``, ``state =
+env.step(state, action)``, both jit-compiled and vmapped by the training loop. Two kinds
+implement it (docs/environments.md):
+
+* pure-JAX environments (the 2D mazes): reset and step are JAX code;
+* host-stepped simulators (``envs/host.py``): reset and step call a NumPy simulator on the host
+  through ``jax.pure_callback``, batched over every vmapped seed and rollout, with the
+  simulator's state carried in the environment state. The training step stays one compiled
+  program either way.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple, Protocol
+
+import jax
+
+
+class EnvState(NamedTuple):
+    """What an environment hands back after ``reset`` and ``step``.
+
+    ``obs`` is the observation, ``reward`` the task reward (0 in pretraining),
+    ``done`` true once the time limit is reached, ``t`` the step count in the
+    episode, and ``key`` the environment's own random key (for its noise).
+    Host-stepped environments add their simulator state (``envs/host.py: HostState``).
+    """
+
+    obs: jax.Array
+    reward: jax.Array
+    done: jax.Array
+    t: jax.Array
+    key: jax.Array
+
+
+class Env(Protocol):
+    """The attributes and calls the trainer, evaluation and plots rely on."""
+
+    name: str
+    obs_dim: int
+    action_dim: int
+    action_range: float
+    episode_length: int
+    pure_jax: bool  # False: stepped on the host (envs/host.py)
+    extent: tuple[tuple[float, float], tuple[float, float]]
+
+    def reset(self, key: jax.Array) -> EnvState: ...
+
+    def step(self, state: EnvState, action: jax.Array) -> EnvState: ...
+
+    def position(self, obs: jax.Array) -> jax.Array:
+        """The (x, y) position used for coverage and the x-y discriminator, shape (..., 2)."""
+        ...
+
+
+class Batch(NamedTuple):
+    """Transitions sampled from the replay: s, a, s', the skill z (a slot index or a vector),
+    and the per-transition columns a method asked the replay to keep (``extra``, by name)."""
+
+    obs: jax.Array
+    action: jax.Array
+    next_obs: jax.Array
+    skill: jax.Array
+    extra: dict = {}

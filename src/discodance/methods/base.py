@@ -1,0 +1,85 @@
+"""What a method is: the pieces it brings to the shared SAC core and the skill set.
+
+A method module (one per method, ``methods/<name>.py``) defines a ``Method`` subclass and an
+instance of it, ``METHOD``, which the registry (``methods/__init__.py``) names. The subclass
+says which skill objective the method trains, its own settings (a dataclass nested in the run
+config under the method's name: ``--set disdain.members=10``), the paper's preset values, the
+rules its settings must satisfy, how its figures are annotated and, where the method has
+them (UPSIDE's tree), its own loop pieces and state.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from discodance.core.errors import ConfigError
+
+# Fixed skill counts of the discrete baselines (Appendix D.3): 50 easy/normal, 70 hard.
+FIXED_SKILLS = {"easy": 50, "hard": 70, "custom": 50}
+
+
+def require(ok: bool, message: str) -> None:
+    if not ok:
+        raise ConfigError(message)
+
+
+def require_positive_ints(settings, prefix: str) -> None:
+    """Every int field of a settings dataclass is at least 1."""
+    for field in dataclasses.fields(settings):
+        value = getattr(settings, field.name)
+        if field.type in ("int", int) and value < 1:
+            raise ConfigError(f"{prefix}.{field.name} must be at least 1, got {value}")
+
+
+class Method:
+    name = ""
+    summary = ("", "", "", "")  # its skills, its r_skill, its r_explore, its skill set
+    objective_type = None   # its skill objective's class: ``discrete``, ``tracks_accuracy``
+    Settings = None         # its own settings dataclass, or None
+    replay_columns: tuple[str, ...] = ()  # per-transition columns its objective reads (Batch.extra)
+
+    @property
+    def discrete(self) -> bool:
+        return self.objective_type.discrete
+
+    def preset(self, level: str) -> dict:
+        """The paper's settings for this method on an environment of ``level`` (the run config's
+        fields; its own settings under its name)."""
+        return fixed_skill_set(level)
+
+    def validate(self, cfg) -> None:
+        """Refuse settings this method cannot train with, naming the way out."""
+        if self.Settings is not None:
+            require_positive_ints(cfg.own, self.name)
+        if not self.discrete:
+            require(not (cfg.guide or cfg.grow), f"{self.name} has continuous skills: guidance and growth need "
+                                                 f"discrete skills (set guide=false grow=false)")
+        elif not self.objective_type.tracks_accuracy:
+            require(not (cfg.guide or cfg.grow),
+                    f"{self.name} has no skill accuracy q(z|s), which guidance and growth need to find "
+                    f"unconverged skills: use {self.name}-disco (with a discriminator beside it), or set "
+                    f"guide=false grow=false")
+
+    def objective(self, cfg, feature_dim: int, capacity: int, features):
+        """The skill objective, on ``features(obs)`` of dimension ``feature_dim``."""
+        raise NotImplementedError
+
+    def make_loop(self, pieces):
+        """The method's own episodes, growth and evaluation (``train/engine.py: SkillSetLoop``'s
+        hooks); None: the skill set's loop."""
+        return None
+
+    def figure_hints(self, cfg, pieces=None) -> tuple[str, dict]:
+        """What the skills figure's title adds, and keyword arguments for drawing each skill."""
+        return ("(guide skill in bold red)" if cfg.guide else ""), {}
+
+
+def fixed_skill_set(level: str) -> dict:
+    """A fixed set of skills, sampled uniformly (the paper's baselines)."""
+    n = FIXED_SKILLS[level]
+    return {"skills": n, "max_skills": n, "guide": False, "grow": False, "priority": "uniform"}
+
+
+def guided_skill_set() -> dict:
+    """DISCO-DANCE's skill set: 30 skills growing to at most 100, guided, sampled by error."""
+    return {"skills": 30, "max_skills": 100, "guide": True, "grow": True, "priority": "proportional"}
