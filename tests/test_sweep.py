@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -267,7 +268,10 @@ def test_table_keeps_runs_with_changed_settings_out_of_the_preset_cell(tmp_path)
     assert set(rows) == {"disco-dance (skills=10)", "disco-dance+release", "disco-dance (eval_deterministic=True)"}
     assert "85.0 ± 7.1 [2]" in rows["disco-dance (skills=10)"] and "70.0 ± 0.0 [1]" in rows["disco-dance+release"]
     assert "**95.0 ± 0.0** [1]" in rows["disco-dance (eval_deterministic=True)"]
-    assert "\\begin{tabular}{lr}" in tables.others(cells, latex=True)
+    latex = tables.others(cells, latex=True)
+    assert "\\begin{tabular}{lr}" in latex
+    # the labels' underscores are LaTeX's subscript character: escaped, or the .tex does not compile
+    assert "disco-dance (eval\\_deterministic=True)" in latex and not re.search(r"(?<!\\)_", latex)
     assert tables.others({key: cells[key] for key in [("s", "disco-dance"), ("y", "diayn")]}) is None
 
 

@@ -1,14 +1,8 @@
 """The UPSIDE horizon diagnostic reads a node's depth from its padded execution and cuts it."""
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 
-_PATH = Path(__file__).parents[1] / "diagnostics" / "upside-horizon" / "horizon.py"
-_spec = importlib.util.spec_from_file_location("horizon", _PATH)
-horizon = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(horizon)
+from discodance.eval import upside_horizon as horizon
 
 T, OWN, MAX_DEPTH = 5, 10, 4  # 4 ancestor slots of 5 steps, then 10 own steps
 

@@ -265,28 +265,31 @@ def check_keys(values: dict) -> None:
             raise ConfigError(f"unknown setting {key!r}.{hint} See `discodance train --list-settings`.")
 
 
-def field_type(key: str):
+def field_type(key: str) -> str:
+    """The type's name of a setting: 'int', 'float', 'bool' or 'str'."""
     check_keys({key: None})
     if "." in key:
         method, _, field = key.partition(".")
-        return own_fields(method)[field].type
-    return FIELDS[key].type
+        kind = own_fields(method)[field].type
+    else:
+        kind = FIELDS[key].type
+    return kind if isinstance(kind, str) else kind.__name__
 
 
 def parse_value(key: str, text: str):
     """Turn the text of ``--set key=value`` into the setting's type."""
     kind = field_type(key)
     try:
-        if kind in ("bool", bool):
+        if kind == "bool":
             lowered = text.strip().lower()
             if lowered in ("1", "true", "yes", "on"):
                 return True
             if lowered in ("0", "false", "no", "off"):
                 return False
             raise ValueError
-        if kind in ("int", int):
+        if kind == "int":
             return int(float(text)) if float(text).is_integer() else int(text)
-        if kind in ("float", float):
+        if kind == "float":
             return float(text)
         return text
     except ValueError:

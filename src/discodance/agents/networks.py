@@ -17,45 +17,34 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 
 
-def _householder_q(a):
-    """The thin Q of a = QR (m >= n) by Householder reflections, scaled so that R's diagonal
-    is positive. Plain JAX ops instead of LAPACK's QR: jaxlib 0.10's CPU QR kernel waits on
-    its own thread pool, and several vmapped QRs in one program (the inits of every network
-    of many seeds) deadlock a multi-core CPU for good (docs/deviations.md)."""
-    m, n = a.shape
-    rows = jnp.arange(m)
+# jaxlib 0.10.0, 0.10.1 and 0.10.2 deadlock a multi-core CPU when several vmapped LAPACK QRs run
+# in one program (every network of many seeds initialised at once): the QR kernel waits on
+# XLA's intra-op thread pool from a thread of that pool. 0.8.3 and 0.9.2 do not.
+# tests/test_networks.py says when a newer jaxlib lets jax's own initializer back in.
+QR_DEADLOCKS_ON_JAXLIB = ("0.10.0", "0.10.1", "0.10.2")
 
-    def reflect(j, carry):
-        r, vs, signs = carry
-        x = jnp.where(rows >= j, r[:, j], 0.0)
-        sign = jnp.where(x[j] >= 0, 1.0, -1.0)  # reflect away from x's own sign: no cancellation
-        alpha = -sign * jnp.linalg.norm(x)  # R[j, j] after this reflection
-        v = x - alpha * (rows == j)
-        v = v / jnp.maximum(jnp.linalg.norm(v), 1e-30)
-        r = r - 2.0 * jnp.outer(v, v @ r)
-        return r, vs.at[j].set(v), signs.at[j].set(-sign)  # the sign of R[j, j]
 
-    _, vs, signs = jax.lax.fori_loop(0, n, reflect, (a, jnp.zeros((n, m), a.dtype), jnp.zeros((n,), a.dtype)))
-
-    def apply(i, q):  # Q = H_0 H_1 ... H_{n-1} [I_n; 0], applied from the last reflection back
-        v = vs[n - 1 - i]
-        return q - 2.0 * jnp.outer(v, v @ q)
-
-    q = jax.lax.fori_loop(0, n, apply, jnp.eye(m, n, dtype=a.dtype))
-    return q * signs
+def _host_q(a: np.ndarray) -> np.ndarray:
+    """The Q of a = QR for a stack of tall matrices (..., m, n), scaled so that R's diagonal
+    is positive, by NumPy's LAPACK (outside XLA's thread pool)."""
+    q, r = np.linalg.qr(np.asarray(a))
+    signs = np.sign(np.diagonal(r, axis1=-2, axis2=-1))
+    return (q * np.where(signs == 0, 1, signs)[..., None, :]).astype(a.dtype)
 
 
 def orthogonal(key, shape: tuple[int, int], dtype=jnp.float32):
     """A random (semi-)orthogonal matrix, the same as ``jax.nn.initializers.orthogonal()``
-    (the same normal draws, the same Q up to rounding) without LAPACK."""
+    (the same normal draws, the same Q up to rounding), its QR computed on the host: jaxlib's
+    deadlocks (QR_DEADLOCKS_ON_JAXLIB), and a QR in plain JAX ops takes seconds to compile."""
     n_rows, n_cols = shape
     tall = n_rows >= n_cols
     a = jax.random.normal(key, (n_rows, n_cols) if tall else (n_cols, n_rows), dtype)
-    q = _householder_q(a)
+    q = jax.pure_callback(_host_q, jax.ShapeDtypeStruct(a.shape, dtype), a, vmap_method="broadcast_all")
     return q if tall else q.T
 
 

@@ -1,7 +1,8 @@
 """Environments: ``discodance.envs.make(name)``.
 
 Names: ``maze/empty``, ``maze/y``, ``maze/w``, ``maze/s``, ``maze/bottleneck`` (the paper's
-2D mazes) or ``maze/<path to a map file>`` (a maze you drew; see docs/environments.md).
+2D mazes) or ``maze/<path to a map file>`` (a maze you drew; see docs/environments.md), in pure
+JAX; ``numpy-maze/<the same>``: the same mazes stepped on the host in NumPy (``envs/host.py``).
 """
 
 from __future__ import annotations
@@ -17,8 +18,11 @@ from discodance.core.errors import ConfigError
 __all__ = ["Env", "EnvState", "Maze2D", "MazeLayout", "make", "known_envs", "maze_level"]
 
 
+FAMILIES = ("maze", "numpy-maze")
+
+
 def known_envs() -> list[str]:
-    return [f"maze/{m}" for m in PAPER_MAZES]
+    return [f"{family}/{m}" for family in FAMILIES for m in PAPER_MAZES]
 
 
 def make(name: str, episode_length: int | None = None, action_range: float | None = None) -> Env:
@@ -28,13 +32,17 @@ def make(name: str, episode_length: int | None = None, action_range: float | Non
     if action_range is not None and not action_range > 0:
         raise ConfigError(f"action_range must be positive, got {action_range}")
     family, _, rest = name.partition("/")
-    if family == "maze" and rest:
+    if family in FAMILIES and rest:
         if rest in PAPER_MAZES:
             layout = paper_layout(rest)
         elif Path(rest).suffix or "/" in rest or Path(rest).exists():
             layout = load_maze_file(rest)
         else:
             raise _unknown(name)
+        if family == "numpy-maze":
+            from discodance.envs.host import HostEnv
+            from discodance.envs.numpy_maze import NumpyMaze
+            return HostEnv(NumpyMaze(layout, name, episode_length=episode_length, action_range=action_range))
         return Maze2D(layout, name, episode_length=episode_length, action_range=action_range)
     raise _unknown(name)
 

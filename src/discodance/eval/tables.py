@@ -82,7 +82,7 @@ def collect(sweep_dir: Path, at: int | None = None) -> dict[tuple[str, str], Cel
             chosen = {seed: (*at_budget(evals, at), evals[-1][0]) for seed, evals in evaluations(path.parent).items()}
         if not chosen:
             continue
-        maze = config["env"].partition("/")[2]
+        maze = config["env"].partition("/")[2] if config["env"].startswith("maze/") else config["env"]
         cell = cells.setdefault((maze, run_label(config)), Cell({}, paper.BUDGET.get(maze, config["steps"])))
         for seed, (steps, coverage, reach) in chosen.items():
             cell.add(seed, steps, coverage, reach)

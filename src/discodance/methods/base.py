@@ -27,7 +27,7 @@ def require_positive_ints(settings, prefix: str) -> None:
     """Every int field of a settings dataclass is at least 1."""
     for field in dataclasses.fields(settings):
         value = getattr(settings, field.name)
-        if field.type in ("int", int) and value < 1:
+        if field.type in ("int", int) and value < 1:  # (a type or its name, as annotations give it)
             raise ConfigError(f"{prefix}.{field.name} must be at least 1, got {value}")
 
 

@@ -25,15 +25,14 @@ _META = "__meta__"
 _ADDED_LATER = (".skills.last_growth", ".skills.threshold_raise")
 # Where earlier versions kept what now lives elsewhere in the state (new prefix -> old prefix):
 # the objective and the guide policy sat in the agent, the walk queue and UPSIDE's tree at the top.
-_MOVED = ((".objective", ".agent.objective"), (".guide.actor", ".agent.guide_actor"), (".guide.queue", ".queue"),
+# (Before that, the discriminator was the agent's ``disc`` and ``disc_opt``.)
+_MOVED = ((".objective['params']", ".agent.disc"), (".objective['opt']", ".agent.disc_opt"),
+          (".objective", ".agent.objective"), (".guide.actor", ".agent.guide_actor"), (".guide.queue", ".queue"),
           (".method_state.parent", ".skills.parent"), (".method_state", ".tree"))
 
 
-def _older_name(key: str) -> str | None:
-    for new, old in _MOVED:
-        if key.startswith(new):
-            return old + key[len(new):]
-    return None
+def _older_names(key: str) -> list[str]:
+    return [old + key[len(new):] for new, old in _MOVED if key.startswith(new)]
 
 
 def _key(path) -> str:
@@ -87,8 +86,7 @@ def load(path: Path, template) -> tuple[object, dict]:
         with np.load(path) as data:
             for p, leaf in leaves:
                 key = _key(p)
-                if key not in data and _older_name(key) in data:
-                    key = _older_name(key)
+                key = next((k for k in [key] + _older_names(key) if k in data), key)
                 if key not in data and key in _ADDED_LATER:
                     restored.append(np.zeros(leaf.shape, leaf.dtype))
                     continue

@@ -41,21 +41,21 @@ def estimate(engine, keys) -> list[tuple[str, int, str]]:
     rest = _bytes(state) - replay
     positions = _bytes(jax.eval_shape(engine.evaluate, state, keys))
     rollouts = cfg.seeds * p.capacity * cfg.eval_episodes
-    parts = [("the replay buffer", replay, f"replay_size={cfg.replay_size:,}, seeds={cfg.seeds}"),
+    parts = [("the replay buffer", replay, f"replay_size={cfg.replay_size}, seeds={cfg.seeds}"),
              ("the networks, optimiser states and skill set", rest,
-              f"max_skills={cfg.max_skills:,}, hidden_dim={cfg.hidden_dim:,}, seeds={cfg.seeds}"),
+              f"max_skills={cfg.max_skills}, hidden_dim={cfg.hidden_dim}, seeds={cfg.seeds}"),
              # the stacked positions, their copy into (K, E, L, d), and each rollout's state and layers
              ("the evaluation rollouts", 3 * positions + rollouts * (p.obs_dim + 4 * cfg.hidden_dim) * _FLOAT,
-              f"max_skills={cfg.max_skills:,} x eval_episodes={cfg.eval_episodes} x "
-              f"episode_length={p.T:,}, seeds={cfg.seeds}")]
+              f"max_skills={cfg.max_skills} x eval_episodes={cfg.eval_episodes} x "
+              f"episode_length={p.T}, seeds={cfg.seeds}")]
     # an episode's random keys, drawn at once for its scan
     parts.append(("one episode's random keys", cfg.seeds * 2 * (engine.loop.segment_length + 1) * 2 * 4,
-                  f"episode_length={engine.loop.segment_length:,}"))
+                  f"episode_length={engine.loop.segment_length}"))
     if cfg.guide:
         search = cfg.seeds * p.capacity * cfg.walk_repeats
         parts.append(("the guide search's rollouts and random walks",
                       3 * search * (p.T + 1 + p.R) * p.disc_dim * _FLOAT + search * (p.obs_dim + 4 * cfg.hidden_dim) * _FLOAT,
-                      f"max_skills={cfg.max_skills:,} x walk_repeats={cfg.walk_repeats} x (episode_length={p.T:,} "
+                      f"max_skills={cfg.max_skills} x walk_repeats={cfg.walk_repeats} x (episode_length={p.T} "
                       f"+ walk_fraction={cfg.walk_fraction} x episode_length), seeds={cfg.seeds}"))
     return parts
 

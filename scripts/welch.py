@@ -2,8 +2,8 @@
 between a cell and a published mean ± std over n seeds. The t and standard-error figures in
 docs/reproduction.md come from it.
 
-    python results/tools/welch.py RUN_DIR [RUN_DIR ...] -- RUN_DIR [RUN_DIR ...]
-    python results/tools/welch.py RUN_DIR [RUN_DIR ...] -- paper:MEAN,STD,N
+    python scripts/welch.py RUN_DIR [RUN_DIR ...] -- RUN_DIR [RUN_DIR ...]
+    python scripts/welch.py RUN_DIR [RUN_DIR ...] -- paper:MEAN,STD,N
 """
 import json
 import sys

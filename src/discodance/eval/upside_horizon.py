@@ -16,7 +16,7 @@ The rollouts store positions as float16 (for drawing): on the 5x5 mazes the whol
 give the run's own coverage exactly, on Bottleneck (coordinates up to 9.5) 1-2 buckets more
 per seed, points at a wall rounding onto it; compare the two rows with each other.
 
-    python diagnostics/upside-horizon/horizon.py RUN_DIR [RUN_DIR ...]
+    python -m discodance.eval.upside_horizon RUN_DIR [RUN_DIR ...]
 """
 
 from __future__ import annotations
@@ -28,6 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from discodance import envs
+from discodance.config import Config
+from discodance.core.rundir import CHECKPOINT, CONFIG, ROLLOUTS
 from discodance.eval.coverage import coverage
 from discodance.eval.summary import mean_std
 
@@ -61,19 +63,21 @@ def held_after(executions: np.ndarray, horizon: int, length: int) -> np.ndarray:
 
 def stored_depths(run_dir: Path):
     """(depth, active) of every seed's tree from the run's checkpoint, or None without one."""
-    checkpoint = run_dir / "checkpoint.npz"
+    checkpoint = run_dir / CHECKPOINT
     if not checkpoint.exists():
         return None
     z = np.load(checkpoint)
-    return z[".tree.depth"], z[".skills.active"]
+    depth = ".method_state.depth" if ".method_state.depth" in z.files else ".tree.depth"  # (earlier versions)
+    return z[depth], z[".skills.active"]
 
 
 def main(run_dirs: list[str]) -> None:
     for run in map(Path, run_dirs):
-        cfg = json.loads((run / "config.json").read_text())
-        rollouts = np.load(run / "rollouts.npz")
-        env = envs.make(cfg["env"])
-        T, own, max_depth = cfg["upside_T"], cfg["upside_T"] + cfg["upside_H"], cfg["upside_max_depth"]
+        cfg = Config.from_dict(json.loads((run / CONFIG).read_text()))
+        rollouts = np.load(run / ROLLOUTS)
+        env = envs.make(cfg.env)
+        T, H, max_depth = cfg.own.T, cfg.own.H, cfg.own.max_depth
+        own = T + H
         stored = stored_depths(run)
         full, cut, longest = [], [], []
         for seed in range(rollouts["positions"].shape[0]):
@@ -88,8 +92,8 @@ def main(run_dirs: list[str]) -> None:
             length = positions.shape[-2]
             full.append(coverage(env, positions[active].astype(np.float32)))
             cut.append(coverage(env, np.stack([held_after(e, env.episode_length, length) for e, _ in nodes])))
-            longest.append(int(depths.max()) * T + cfg["upside_H"])
-        print(f"{run}: {cfg['env']}, episode length {env.episode_length}")
+            longest.append(int(depths.max()) * T + H)
+        print(f"{run}: {cfg.env}, episode length {env.episode_length}")
         print(f"  longest execution per seed (steps): {longest}")
         print(f"  coverage, whole executions:   {_fmt(full)}   (the run's own: {_fmt(rollouts['coverage'])})")
         print(f"  coverage, cut to {env.episode_length} steps: {_fmt(cut)}")

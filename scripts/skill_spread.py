@@ -5,15 +5,15 @@ terminal position to the guide's; and the means over training of the guide rewar
 and share of guided samples (metrics.csv). Used to read Table 2's ablations
 (docs/reproduction.md).
 
-    python results/tools/skill_spread.py RUN_DIR [RUN_DIR ...]
+    python scripts/skill_spread.py RUN_DIR [RUN_DIR ...]
 """
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from discodance.errors import CheckpointError
-from discodance.train.logger import read_table
+from discodance.core.errors import CheckpointError
+from discodance.core.rundir import read_table
 from discodance.train.trainer import load_rollouts, open_run
 
 

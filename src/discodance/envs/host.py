@@ -1,0 +1,120 @@
+"""Host-stepped environments: a simulator stepped on the host (NumPy, MuJoCo, dm_control) as an
+``Env`` of the compiled training program (docs/environments.md, "Simulators on the host").
+
+A simulator implements ``HostSimulator``: functional and batched, its whole state one float64
+vector per environment. ``HostEnv`` wraps it: its ``reset`` and ``step`` call the simulator
+through ``jax.pure_callback``, so the training chunk, the guide search and the evaluation
+stay one compiled program each, and every vmapped seed and rollout reaches the simulator as
+one batch per step. The simulator's state travels in the environment state (as the bits of
+its float64 values), so rollouts from fresh resets, bit-exact resumes and every method's loop
+work unchanged. Randomness comes from JAX: each call gets one uint32 seed per environment,
+drawn from the environment state's key.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple, Protocol
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+
+class HostSimulator(Protocol):
+    """What a host simulator provides; every call is batched over a leading axis B."""
+
+    name: str
+    obs_dim: int
+    action_dim: int
+    action_range: float   # actions are in [-r, r]^action_dim
+    episode_length: int
+    extent: tuple[tuple[float, float], tuple[float, float]]
+    state_dim: int        # float64 numbers of one environment's full state
+
+    def reset(self, seeds: np.ndarray) -> np.ndarray:
+        """(B,) uint32 -> (B, state_dim) float64 start states."""
+        ...
+
+    def step(self, states: np.ndarray, actions: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+        """(B, state_dim), (B, action_dim) float32, (B,) uint32 -> (B, state_dim): one step each."""
+        ...
+
+    def observe(self, states: np.ndarray) -> np.ndarray:
+        """(B, state_dim) -> (B, obs_dim) float32 observations."""
+        ...
+
+    def position(self, obs):
+        """The (x, y) used for coverage and the discriminator, (..., 2); on JAX arrays."""
+        ...
+
+
+class HostState(NamedTuple):
+    """``core.types.EnvState``'s fields and the simulator's state."""
+
+    obs: jax.Array
+    reward: jax.Array
+    done: jax.Array
+    t: jax.Array
+    key: jax.Array
+    sim: jax.Array  # (2 state_dim,) uint32: the float64 state's bits (JAX runs in float32)
+
+
+def _pack(states: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(states, np.float64).view(np.uint32)
+
+
+def _unpack(bits: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(bits, np.uint32).view(np.float64)
+
+
+class HostEnv:
+    """A ``HostSimulator`` as an ``Env``: jit- and vmap-able, stepped on the host."""
+
+    pure_jax = False
+
+    def __init__(self, sim: HostSimulator):
+        self.sim = sim
+        self.name, self.obs_dim, self.action_dim = sim.name, sim.obs_dim, sim.action_dim
+        self.action_range, self.episode_length, self.extent = sim.action_range, sim.episode_length, sim.extent
+        for attr in ("layout", "walls"):  # what coverage and the figures draw, where the simulator has it
+            if hasattr(sim, attr):
+                setattr(self, attr, getattr(sim, attr))
+        self._out = (jax.ShapeDtypeStruct((2 * sim.state_dim,), jnp.uint32),
+                     jax.ShapeDtypeStruct((sim.obs_dim,), jnp.float32))
+
+    def position(self, obs):
+        return self.sim.position(obs)
+
+    # the host side: any leading batch shape, flattened for the simulator
+    def _host_reset(self, seeds):
+        lead = seeds.shape
+        states = self.sim.reset(np.asarray(seeds, np.uint32).reshape(-1))
+        return self._host_out(states, lead)
+
+    def _host_step(self, bits, actions, seeds):
+        lead = seeds.shape
+        states = _unpack(np.asarray(bits).reshape(-1, 2 * self.sim.state_dim))
+        states = self.sim.step(states, np.asarray(actions, np.float32).reshape(-1, self.action_dim),
+                               np.asarray(seeds, np.uint32).reshape(-1))
+        return self._host_out(states, lead)
+
+    def _host_out(self, states, lead):
+        obs = np.asarray(self.sim.observe(states), np.float32)
+        return _pack(states).reshape(lead + (-1,)), obs.reshape(lead + (self.obs_dim,))
+
+    # the JAX side
+    def reset(self, key) -> HostState:
+        key, k = jax.random.split(key)
+        seed = jax.random.bits(k, (), jnp.uint32)
+        sim, obs = jax.pure_callback(self._host_reset, self._out, seed, vmap_method="broadcast_all")
+        zero = jnp.zeros((), jnp.float32)
+        return HostState(obs=obs, reward=zero, done=jnp.asarray(False), t=jnp.zeros((), jnp.int32), key=key, sim=sim)
+
+    def step(self, state: HostState, action) -> HostState:
+        key, k = jax.random.split(state.key)
+        seed = jax.random.bits(k, (), jnp.uint32)
+        sim, obs = jax.pure_callback(self._host_step, self._out, state.sim, action, seed,
+                                     vmap_method="broadcast_all")
+        t = state.t + 1
+        return HostState(obs=obs, reward=jnp.zeros((), jnp.float32), done=t >= self.episode_length, t=t, key=key,
+                         sim=sim)
