@@ -42,6 +42,16 @@ TINY = {"hidden_dim": 32, "batch_size": 32, "replay_size": 5000, "check_every": 
         "eval_every": 2000, "checkpoint_every": 2000, "steps": 6000}
 
 
+# The settings of the command-line trainings (smoke runs per method, sweeps).
+RUN = {"hidden_dim": 32, "batch_size": 32, "replay_size": 2000, "check_every": 500, "seed_steps": 0,
+       "eval_episodes": 1, "eval_every": 1000, "checkpoint_every": 1000, "walk_repeats": 1}
+
+
+def set_args(settings: dict) -> list[str]:
+    """``--set key=value`` for each setting."""
+    return [arg for key, value in settings.items() for arg in ("--set", f"{key}={value}")]
+
+
 @pytest.fixture
 def tiny():
     return dict(TINY)

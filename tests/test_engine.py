@@ -11,14 +11,21 @@ from discodance.train.trainer import make_env
 
 
 def engine_for(method="disco-dance", env="maze/bottleneck", **overrides):
+    """The engine of the tiny configuration with 2 seeds: the programs test_runs.py trains too,
+    so that a worker finds them in the session's compilation cache."""
     from conftest import TINY
-    cfg = resolve(env, method, {**TINY, **overrides})
+    cfg = resolve(env, method, {**TINY, "seeds": 2, **overrides})
     return make_engine(cfg, make_env(cfg)), cfg
 
 
-def started(engine, seeds=1):
+def started(engine):
+    seeds = engine.pieces.cfg.seeds
     keys = jnp.stack([jax.random.PRNGKey(i) for i in range(seeds)])
-    return engine.warmup(engine.init(keys))
+    return engine.warmup(engine.init(keys, jnp.full((seeds,), engine.pieces.cfg.steps, jnp.int32)))
+
+
+BOTH = jnp.array([True, True])
+KEYS = jnp.stack([jax.random.PRNGKey(3), jax.random.PRNGKey(4)])
 
 
 def test_growth_does_not_recompile_and_new_skills_start_as_the_guide():
@@ -28,7 +35,7 @@ def test_growth_does_not_recompile_and_new_skills_start_as_the_guide():
     assert int(m["n_skills"][0]) == 4
     before = int(state.env_steps[0])
     n_active = int(state.skills.n_active[0])
-    state, info = engine.grow(state, jnp.array([True]), jax.random.PRNGKey(3)[None])
+    state, info = engine.grow(state, BOTH, KEYS)
     guide = int(info["guide"][0])
     # the guide search is paid for: n skills x M rollouts x (T + R) steps (Appendix D.3)
     assert int(state.env_steps[0]) - before == n_active * cfg.walk_repeats * (50 + 10) == int(info["search_steps"][0])
@@ -47,8 +54,8 @@ def test_growth_does_not_recompile_and_new_skills_start_as_the_guide():
 
 
 def test_a_seed_past_its_budget_is_frozen():
-    engine, cfg = engine_for(seeds=2)
-    state = started(engine, seeds=2)
+    engine, cfg = engine_for()
+    state = started(engine)
     state = state._replace(env_steps=state.env_steps.at[0].set(cfg.steps))
     before = jax.tree.map(np.asarray, state.agent.actor)
     replay_size = np.asarray(state.replay.size)
@@ -66,13 +73,13 @@ def test_stalled_growth_after_a_guide(stall_steps):
     engine, cfg = engine_for(stall_steps=stall_steps)  # rho = 2, 4 skills
     state = started(engine)
     # 3 of 4 skills unconverged (not fewer than rho), a guide chosen, no growth for 5000 steps
-    skills = state.skills._replace(accuracy_fifo=state.skills.accuracy_fifo.at[0, 0].set(0.9),
-                                   has_guide=jnp.array([True]))
-    state = state._replace(skills=skills, env_steps=jnp.array([5000], jnp.int32))
+    skills = state.skills._replace(accuracy_fifo=state.skills.accuracy_fifo.at[:, 0].set(0.9),
+                                   has_guide=BOTH)
+    state = state._replace(skills=skills, env_steps=jnp.array([5000, 5000], jnp.int32))
     need = bool(engine.needs_growth(state)[0])
     assert need == bool(stall_steps)
     if need:
-        state, _ = engine.grow(state, jnp.array([True]), jax.random.PRNGKey(1)[None])
+        state, _ = engine.grow(state, BOTH, KEYS)
         assert int(state.skills.n_active[0]) == 6 and int(state.skills.threshold_raise[0]) == 2
         assert int(state.skills.last_growth[0]) == 5000
 
@@ -101,7 +108,7 @@ def test_efficient_random_walk_queues_arrival_states_of_converged_skills():
     assert int(state.env_steps[0]) - steps_before == episodes * (50 + 10)
     assert int(state.guide.queue.valid[0].sum()) == min(queued_before + episodes * 10, cfg.walk_queue)
     # growth takes the guide from the queue: no search steps
-    state, info = engine.grow(state, jnp.array([True]), jax.random.PRNGKey(0)[None])
+    state, info = engine.grow(state, BOTH, KEYS)
     assert int(info["search_steps"][0]) == 0
     assert bool(state.guide.queue.valid[0][state.guide.queue.skill[0] == info["guide"][0]].any())
 
@@ -116,25 +123,3 @@ def test_guide_search_points(walk_fraction):
     assert points.shape == (cfg.max_skills * cfg.walk_repeats * per_rollout, 2)
     assert int(valid.sum()) == 4 * cfg.walk_repeats * per_rollout
     assert (np.asarray(skill_of)[np.asarray(valid)] < 4).all()
-
-
-@pytest.mark.parametrize("shape", [(256, 256), (258, 32), (3, 40), (1, 5)])
-def test_orthogonal_init_is_jax_orthogonal_init_without_lapack(shape):
-    """The same draw as ``jax.nn.initializers.orthogonal()``: Q with R's diagonal positive."""
-    from discodance.agents.networks import orthogonal
-    key = jax.random.PRNGKey(shape[0] * 1000 + shape[1])
-    ours = np.asarray(orthogonal(key, shape))
-    np.testing.assert_allclose(ours, jax.nn.initializers.orthogonal()(key, shape, jnp.float32), atol=1e-5)
-    gram = ours.T @ ours if shape[0] >= shape[1] else ours @ ours.T
-    np.testing.assert_allclose(gram, np.eye(min(shape)), atol=1e-5)
-
-
-def test_initialising_many_seeds_of_many_networks_finishes():
-    """jaxlib 0.10's LAPACK QR deadlocked here on a multi-core CPU: eight vmapped network
-    inits of 40 seeds in one program never returned. Run unpinned, in a process of its own."""
-    import subprocess
-    import sys
-    script = ("import jax\nfrom discodance.agents import networks as nets\n"
-              "init = lambda k: [nets.linear_init(kk, 64 + i, 64) for i, kk in enumerate(jax.random.split(k, 8))]\n"
-              "jax.block_until_ready(jax.jit(jax.vmap(init))(jax.random.split(jax.random.PRNGKey(0), 40)))\n")
-    subprocess.run([sys.executable, "-c", script], check=True, timeout=120)

@@ -1,38 +1,54 @@
-"""Every method trains end to end on every maze in a tiny run, and is drawn."""
+"""Every method trains end to end, evaluates and is drawn: one smoke run per method, the mazes
+shared out among them. The full method x maze matrix is the `matrix` tier:
+``python -m pytest -m matrix`` (docs/architecture.md)."""
 
 import json
 import re
 
 import pytest
 
+from conftest import RUN, set_args
 from discodance.cli import main
 from discodance.envs.layouts import PAPER_MAZES
 from discodance.methods import METHODS
 
-pytestmark = pytest.mark.slow
-
-TINY_RUN = {"hidden_dim": 32, "batch_size": 32, "replay_size": 2000, "check_every": 500, "seed_steps": 0,
-            "eval_episodes": 1, "eval_every": 1500, "checkpoint_every": 1500, "walk_repeats": 1}
 SKILLS = {"disco-dance": {"skills": 4, "max_skills": 8, "growth_threshold": 4},
           "lsd-disco": {"skills": 4, "max_skills": 8, "growth_threshold": 4},
           "disdain": {"skills": 4, "max_skills": 4, "disdain.members": 3},
           "upside": {"max_skills": 8, "upside.n_max": 3, "upside.phase": 500}}
+# every maze trained by some method; the sweep tests train diayn on Y and Bottleneck too
+SMOKE = {"disco-dance": "bottleneck", "diayn": "y", "disdain": "w", "smm": "s", "aps": "empty", "lsd": "bottleneck",
+         "lsd-disco": "s", "upside": "w"}
 
 
-@pytest.mark.parametrize("maze", PAPER_MAZES)
-@pytest.mark.parametrize("method", METHODS)
-def test_method_trains_on_maze(tmp_path, method, maze, capsys):
-    settings = {**TINY_RUN, **SKILLS.get(method, {"skills": 4, "max_skills": 4})}
+def train(tmp_path, method, maze, capsys):
     run = tmp_path / "run"
     args = ["train", "--env", f"maze/{maze}", "--method", method, "--steps", "1500", "--out", str(run),
-            "--no-progress"] + [x for k, v in settings.items() for x in ("--set", f"{k}={v}")]
+            "--no-progress"] + set_args({**RUN, **SKILLS.get(method, {"skills": 4, "max_skills": 4})})
     assert main(args) == 0, capsys.readouterr().err
     summary = json.loads((run / "eval.json").read_text())
     assert 0 < summary["coverage"][0] <= 100, (method, maze)
     assert summary["env_steps"][0] >= 1500
-    assert (run / "skills.png").stat().st_size > 5000
-    if maze == "bottleneck":  # the plot command too, once per method
-        assert main(["plot", str(run)]) == 0
+    assert (run / "skills.png").stat().st_size > 5000 and (run / "checkpoint.npz").exists()
+    return run
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", METHODS)
+def test_method_trains_evaluates_and_is_drawn(tmp_path, method, capsys):
+    run = train(tmp_path, method, SMOKE[method], capsys)
+    assert main(["plot", str(run)]) == 0
+
+
+@pytest.mark.matrix
+@pytest.mark.parametrize("maze", PAPER_MAZES)
+@pytest.mark.parametrize("method", METHODS)
+def test_method_trains_on_maze(tmp_path, method, maze, capsys):
+    train(tmp_path, method, maze, capsys)
+
+
+def test_every_maze_has_a_smoke_run():
+    assert set(SMOKE) == set(METHODS) and set(SMOKE.values()) == set(PAPER_MAZES)
 
 
 @pytest.mark.parametrize("method", METHODS)

@@ -1,27 +1,25 @@
-"""End to end: the command line trains, evaluates, plots, resumes and refuses bad input."""
+"""End to end: the command line trains, evaluates, plots, resumes and refuses bad input.
+
+Most tests read one run trained once for the module (``trained``) and work on copies of it;
+they share a worker (xdist_group) so that it is trained once."""
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import TINY, set_args
 from discodance.cli import main
 
-pytestmark = pytest.mark.slow
-
-
-def settings(tiny, **more):
-    out = []
-    for k, v in {**tiny, **more}.items():
-        if k != "steps":
-            out += ["--set", f"{k}={v}"]
-    return out
+# the module's run: DISCO-DANCE on Bottleneck, 2 seeds (a vmapped pair), growing and guided
+SETTINGS = {k: v for k, v in TINY.items() if k != "steps"}
+STEPS = 3000
 
 
 def checkpoint_arrays(path):
@@ -29,85 +27,166 @@ def checkpoint_arrays(path):
         return {k: data[k] for k in data.files if k != "__meta__"}
 
 
-def test_train_eval_plot(tmp_path, tiny, capsys):
-    run = tmp_path / "run"
-    assert main(["train", "--env", "maze/bottleneck", "--steps", "6000", "--out", str(run), "--no-progress",
-                 *settings(tiny)]) == 0
-    for name in ("config.json", "metrics.csv", "coverage.csv", "eval.json", "checkpoint.npz"):
-        assert (run / name).exists(), name
-    assert list((run / "tb").glob("seed_0/events.out.tfevents.*"))
-    summary = json.loads((run / "eval.json").read_text())
-    assert 0 < summary["coverage"][0] <= 100 and summary["reachable_buckets"] == 100
-    assert summary["env_steps"][0] >= 6000
-    assert "coverage" in capsys.readouterr().out
-    assert main(["eval", str(run)]) == 0
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    run = tmp_path_factory.mktemp("trained") / "run"
+    assert main(["train", "--env", "maze/bottleneck", "--seeds", "2", "--steps", str(STEPS), "--out", str(run),
+                 "--no-progress", *set_args(SETTINGS)]) == 0
+    return run
+
+
+@pytest.fixture
+def copy(trained, tmp_path):
+    """A copy of the module's run to change."""
+    return shutil.copytree(trained, tmp_path / "run")
+
+
+pytestmark = pytest.mark.xdist_group("trained-run")
+
+
+@pytest.mark.slow
+def test_train_writes_the_run_directory(trained):
+    for name in ("config.json", "metrics.csv", "coverage.csv", "eval.json", "checkpoint.npz",
+                 "rollouts.npz", "skills.png", "coverage.png"):
+        assert (trained / name).exists(), name
+    assert list((trained / "tb").glob("seed_0/events.out.tfevents.*"))
+    summary = json.loads((trained / "eval.json").read_text())
+    assert all(0 < c <= 100 for c in summary["coverage"]) and summary["reachable_buckets"] == 100
+    assert min(summary["env_steps"]) >= STEPS and summary["seeds"] == [0, 1]
+    assert not list(trained.glob("*.tmp")) and not list(trained.glob("*.new"))
+
+
+@pytest.mark.slow
+def test_eval_and_another_protocol_beside_the_run(copy, tmp_path, capsys):
+    assert main(["eval", str(copy)]) == 0
     assert "+-" in capsys.readouterr().out
     # another protocol goes elsewhere: the run's own eval.json (its table cell) is kept
-    result = (run / "eval.json").read_bytes()
-    assert main(["eval", str(run), "--deterministic", "--out", str(tmp_path / "mean-action")]) == 0
-    assert (run / "eval.json").read_bytes() == result
+    result = (copy / "eval.json").read_bytes()
+    assert main(["eval", str(copy), "--deterministic", "--out", str(tmp_path / "mean-action")]) == 0
+    assert (copy / "eval.json").read_bytes() == result
     assert json.loads((tmp_path / "mean-action" / "eval.json").read_text())["deterministic"] is True
     assert (tmp_path / "mean-action" / "rollouts.npz").exists()
-    assert main(["eval", str(run), "--out", str(run / "eval.json")]) == 2
+    assert main(["eval", str(copy), "--out", str(copy / "eval.json")]) == 2
     assert "is a file" in capsys.readouterr().err
-    assert main(["plot", str(run)]) == 0
-    assert (run / "skills.png").stat().st_size > 10_000 and (run / "coverage.png").exists()
-    # a finished run can be extended: only its budget may change
-    assert main(["train", "--resume", str(run), "--env", "maze/y"]) == 2
+
+
+@pytest.mark.slow
+def test_a_finished_run_is_extended_by_raising_its_budget_alone(copy, capsys):
+    assert main(["train", "--out", str(copy)]) == 2
+    assert "already holds a run" in capsys.readouterr().err
+    assert main(["train", "--resume", str(copy), "--env", "maze/y"]) == 2
     assert "settings cannot change on resume" in capsys.readouterr().err
-    assert main(["train", "--resume", str(run), "--steps", "7000", "--no-progress"]) == 0
-    assert json.loads((run / "eval.json").read_text())["env_steps"][0] >= 7000
-    assert json.loads((run / "config.json").read_text())["steps"] == 7000
+    assert main(["train", "--resume", str(copy), "--steps", str(STEPS + 1000), "--no-progress"]) == 0
+    assert min(json.loads((copy / "eval.json").read_text())["env_steps"]) >= STEPS + 1000
+    assert json.loads((copy / "config.json").read_text())["steps"] == STEPS + 1000
 
 
-def test_figures_come_from_the_stored_rollouts_once_the_checkpoint_is_gone(tmp_path, tiny, capsys):
-    from discodance.train.trainer import evaluate, load_state, open_run
+@pytest.mark.slow
+def test_a_run_that_ends_in_its_warm_up_still_ends_with_a_checkpoint(tmp_path, capsys):
+    """A budget under the seed steps ends before the first chunk: that run once had no
+    checkpoint, and `--resume --steps MORE` could not extend it."""
+    from discodance.train.trainer import Trainer
 
     run = tmp_path / "run"
-    assert main(["train", "--env", "maze/bottleneck", "--steps", "3000", "--out", str(run), "--no-progress",
-                 *settings(tiny, seeds=2)]) == 0
-    opened = open_run(run)
+    assert main(["train", "--env", "maze/bottleneck", "--seeds", "2", "--steps", "100", "--out", str(run),
+                 "--no-progress", *set_args(SETTINGS)]) == 0
+    assert (run / "checkpoint.npz").exists()
+    trainer = Trainer.resume(run, steps=STEPS)
+    try:
+        assert not trainer.done() and int(trainer.state.budget[0]) == STEPS
+    finally:
+        trainer.run.close()
+
+
+@pytest.mark.slow
+def test_figures_come_from_the_stored_rollouts_once_the_checkpoint_is_gone(copy, capsys):
+    from discodance.train.trainer import evaluate, load_state, open_run
+
+    opened = open_run(copy)
     state, meta = load_state(opened)
     fresh = evaluate(opened, state, meta["chunk"])  # the final evaluation, repeated from the checkpoint
-    with np.load(run / "rollouts.npz") as stored:
+    with np.load(copy / "rollouts.npz") as stored:
         assert stored["positions"].shape == fresh["positions"].shape
         np.testing.assert_allclose(stored["positions"], fresh["positions"], atol=0.02, rtol=1e-3)
         np.testing.assert_array_equal(stored["active"], fresh["active"])
-        np.testing.assert_allclose(stored["coverage"], json.loads((run / "eval.json").read_text())["coverage"],
+        np.testing.assert_allclose(stored["coverage"], json.loads((copy / "eval.json").read_text())["coverage"],
                                    atol=1e-3)
         assert stored["guides"].shape == (2,)
-    for path in run.glob("checkpoint*.npz"):
+    for path in copy.glob("checkpoint*.npz"):
         path.unlink()
-    (run / "skills.png").unlink()
-    assert main(["plot", str(run)]) == 0
-    assert (run / "skills.png").stat().st_size > 10_000
-    whole = (run / "rollouts.npz").read_bytes()
+    (copy / "skills.png").unlink()
+    assert main(["plot", str(copy)]) == 0
+    assert (copy / "skills.png").stat().st_size > 10_000 and (copy / "coverage.png").exists()
+    whole = (copy / "rollouts.npz").read_bytes()
     for corrupt in (b"not a zip", whole[: len(whole) // 2]):  # garbage, and a file cut short
-        (run / "rollouts.npz").write_bytes(corrupt)
-        assert main(["plot", str(run)]) == 2
+        (copy / "rollouts.npz").write_bytes(corrupt)
+        assert main(["plot", str(copy)]) == 2
         assert "rollouts.npz is unreadable" in capsys.readouterr().err
-    (run / "rollouts.npz").unlink()
-    assert main(["plot", str(run)]) == 2
+    (copy / "rollouts.npz").unlink()
+    assert main(["plot", str(copy)]) == 2
     assert "neither rollouts.npz nor a checkpoint" in capsys.readouterr().err
 
 
-def test_user_drawn_maze(tmp_path, tiny):
-    maze = tmp_path / "corridor.txt"
-    maze.write_text("#########\n#S......#\n#.#####.#\n#.......#\n#########\n")
-    run = tmp_path / "run"
-    assert main(["train", "--env", f"maze/{maze}", "--method", "diayn", "--steps", "2000", "--out", str(run),
-                 "--no-progress", *settings(tiny, skills=5, max_skills=5)]) == 0
-    summary = json.loads((run / "eval.json").read_text())
-    # 10 x 10 buckets of 0.9 x 0.5 over the 9 x 5 map: the two long corridors (x 1..7, rows
-    # y = 1 and 3) touch bucket columns 1..8 in 2 bucket rows each (32), the two connecting
-    # cells (x = 1 and 7, y = 2) 2 columns each in 2 rows (8): 40 reachable buckets
-    assert summary["reachable_buckets"] == 40
+@pytest.mark.slow
+def test_corrupt_checkpoint(copy, capsys):
+    good = (copy / "checkpoint.npz").read_bytes()
+    (copy / "checkpoint.npz").write_bytes(good[: len(good) // 2])
+    assert main(["eval", str(copy)]) == 2
+    err = capsys.readouterr().err
+    assert "is corrupt" in err and ("checkpoint.prev.npz" not in err or "previous checkpoint" in err)
 
 
-def test_killed_and_resumed_run_ends_with_the_same_parameters(tmp_path, tiny):
+@pytest.mark.slow
+def test_checkpoints_of_earlier_layouts_still_load(copy, capsys):
+    from discodance.train import checkpoint as ckpt
+
+    with np.load(copy / "checkpoint.npz") as data:
+        arrays = dict(data)
+    # before the stall fallback: those arrays start at zero
+    for key in ckpt._ADDED_LATER:
+        del arrays[key]
+    # before the restructuring: the objective and the guide policy sat in the agent, the queue at the top
+    for key in [k for k in arrays if k.startswith((".objective", ".guide"))]:
+        old = key.replace(".objective", ".agent.objective", 1).replace(".guide.actor", ".agent.guide_actor", 1)
+        arrays[old.replace(".guide.queue", ".queue", 1)] = arrays.pop(key)
+    np.savez(copy / "checkpoint.npz", **arrays)
+    (copy / "checkpoint.prev.npz").unlink(missing_ok=True)
+    assert main(["eval", str(copy)]) == 0
+    del arrays[".skills.growths"]
+    np.savez(copy / "checkpoint.npz", **arrays)
+    capsys.readouterr()
+    assert main(["eval", str(copy)]) == 2
+    assert "has no array .skills.growths" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_nan_in_training_stops_with_the_checkpoint_kept(tmp_path):
+    from discodance.core.errors import TrainingDiverged
+    from discodance.presets import resolve
+    from discodance.train.trainer import Trainer
+
+    cfg = resolve("maze/bottleneck", "disco-dance", {**SETTINGS, "seeds": 2, "steps": STEPS})
+    trainer = Trainer.start(cfg, tmp_path / "run")
+    trainer._train_chunk()
+    trainer.save()
+    saved = (tmp_path / "run" / "checkpoint.npz").read_bytes()
+    real_chunk = trainer.run.engine.chunk
+
+    def poisoned(state):
+        state, metrics = real_chunk(state)
+        return state, {**metrics, "critic_loss": metrics["critic_loss"] * np.nan}
+
+    trainer.run.engine = trainer.run.engine._replace(chunk=poisoned)
+    with pytest.raises(TrainingDiverged, match=r"critic_loss is nan for seed 0 .* last checkpoint"):
+        trainer.train(progress=False)
+    assert (tmp_path / "run" / "checkpoint.npz").read_bytes() == saved
+
+
+@pytest.mark.slow
+def test_killed_and_resumed_run_ends_with_the_same_parameters(tmp_path):
     """SIGKILL after the first checkpoint, then resume: bit-identical final state."""
     cmd = [sys.executable, "-m", "discodance.cli", "train", "--env", "maze/bottleneck", "--seeds", "2",
-           "--steps", "12000", "--no-progress", *settings(tiny, checkpoint_every=2000)]
+           "--steps", "12000", "--no-progress", *set_args(SETTINGS)]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     whole, killed = tmp_path / "whole", tmp_path / "killed"
     subprocess.run(cmd + ["--out", str(whole)], check=True, env=env, capture_output=True)
@@ -165,55 +244,17 @@ def test_malformed_maze_file(tmp_path, capsys):
     assert not (tmp_path / "run").exists()  # nothing is created for a run that cannot start
 
 
-def test_corrupt_checkpoint_and_existing_run(tmp_path, tiny, capsys):
+@pytest.mark.slow
+def test_user_drawn_maze(tmp_path):
+    from conftest import RUN
+
+    maze = tmp_path / "corridor.txt"
+    maze.write_text("#########\n#S......#\n#.#####.#\n#.......#\n#########\n")
     run = tmp_path / "run"
-    assert main(["train", "--steps", "1000", "--out", str(run), "--no-progress", *settings(tiny)]) == 0
-    capsys.readouterr()
-    assert main(["train", "--out", str(run)]) == 2
-    assert "already holds a run" in capsys.readouterr().err
-    good = (run / "checkpoint.npz").read_bytes()
-    (run / "checkpoint.npz").write_bytes(good[: len(good) // 2])
-    assert main(["eval", str(run)]) == 2
-    err = capsys.readouterr().err
-    assert "is corrupt" in err and "checkpoint.prev.npz" not in err or "previous checkpoint" in err
-
-
-def test_a_checkpoint_from_before_the_stall_fallback_still_loads(tmp_path, tiny, capsys):
-    from discodance.train import checkpoint as ckpt
-    run = tmp_path / "run"
-    assert main(["train", "--steps", "1000", "--out", str(run), "--no-progress", *settings(tiny)]) == 0
-    with np.load(run / "checkpoint.npz") as data:
-        arrays = dict(data)
-    assert set(ckpt._ADDED_LATER) <= set(arrays)
-    for key in ckpt._ADDED_LATER:
-        del arrays[key]
-    np.savez(run / "checkpoint.npz", **arrays)
-    (run / "checkpoint.prev.npz").unlink(missing_ok=True)
-    assert main(["eval", str(run)]) == 0  # the older format: the fallback's state starts at zero
-    del arrays[".skills.growths"]
-    np.savez(run / "checkpoint.npz", **arrays)
-    capsys.readouterr()
-    assert main(["eval", str(run)]) == 2
-    assert "has no array .skills.growths" in capsys.readouterr().err
-
-
-def test_nan_in_training_stops_with_the_checkpoint_kept(tmp_path, tiny, monkeypatch):
-    from discodance.core.errors import TrainingDiverged
-    from discodance.presets import resolve
-    from discodance.train.trainer import Trainer
-
-    cfg = resolve("maze/bottleneck", "disco-dance", {**tiny, "steps": 4000})
-    trainer = Trainer.start(cfg, tmp_path / "run")
-    trainer._train_chunk()
-    trainer.save()
-    saved = (tmp_path / "run" / "checkpoint.npz").read_bytes()
-    real_chunk = trainer.run.engine.chunk
-
-    def poisoned(state):
-        state, metrics = real_chunk(state)
-        return state, {**metrics, "critic_loss": metrics["critic_loss"] * np.nan}
-
-    trainer.run.engine = trainer.run.engine._replace(chunk=poisoned)
-    with pytest.raises(TrainingDiverged, match=r"critic_loss is nan for seed 0 .* last checkpoint"):
-        trainer.train(progress=False)
-    assert (tmp_path / "run" / "checkpoint.npz").read_bytes() == saved
+    assert main(["train", "--env", f"maze/{maze}", "--method", "diayn", "--steps", "1500", "--out", str(run),
+                 "--no-progress", *set_args({**RUN, "skills": 4, "max_skills": 4})]) == 0
+    summary = json.loads((run / "eval.json").read_text())
+    # 10 x 10 buckets of 0.9 x 0.5 over the 9 x 5 map: the two long corridors (x 1..7, rows
+    # y = 1 and 3) touch bucket columns 1..8 in 2 bucket rows each (32), the two connecting
+    # cells (x = 1 and 7, y = 2) 2 columns each in 2 rows (8): 40 reachable buckets
+    assert summary["reachable_buckets"] == 40

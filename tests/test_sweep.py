@@ -17,8 +17,10 @@ from discodance.core.errors import ConfigError
 from discodance.eval import tables
 from discodance.presets import resolve, run_label, settings_changed
 
-TINY = ["hidden_dim=32", "batch_size=32", "replay_size=2000", "check_every=500", "seed_steps=0", "eval_episodes=1",
-        "eval_every=1000", "checkpoint_every=1000", "skills=4", "max_skills=4"]
+from conftest import RUN
+
+# the settings of the smoke runs (test_methods.py), whose compiled programs the sweeps' runs share
+TINY = [f"{key}={value}" for key, value in {**RUN, "skills": 4, "max_skills": 4}.items()]
 
 
 def test_expansion_into_runs_and_seed_groups():

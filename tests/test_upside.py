@@ -89,7 +89,7 @@ def test_upside_engine_grows_prunes_and_freezes():
 
     cfg = resolve("maze/bottleneck", "upside", {**TINY, "upside.phase": 500, "upside.n_max": 3})
     engine = make_engine(cfg, make_env(cfg))
-    state = engine.warmup(engine.init(jax.random.PRNGKey(0)[None]))
+    state = engine.warmup(engine.init(jax.random.PRNGKey(0)[None], jnp.array([cfg.steps], jnp.int32)))
     assert int(state.skills.n_active[0]) == 2 and int(state.method_state.group_parent[0]) == -1
     # replay rows carry the diffusing flag: 5 directed steps (0) then 5 diffusing steps (1) per episode
     tags = np.asarray(state.replay.data[0, :20, -1])

@@ -194,7 +194,7 @@ class UpsideLoop:
 
     def episode(self, state, random_actions: bool, learn: bool):
         p = self.p
-        live = state.env_steps < p.cfg.steps
+        live = state.env_steps < state.budget
         key, k_reset, k_node, k_path, k_steps, k_rest = jax.random.split(state.key, 6)
         view = group_view(state.skills, state.method_state)
         node = jax.random.categorical(k_node, jnp.where(view.active, 0.0, -jnp.inf)).astype(jnp.int32)
@@ -216,7 +216,7 @@ class UpsideLoop:
     # ------------------------------------------------------------------ growing the tree
     def needs_growth(self, state):
         tree = state.method_state
-        live = state.env_steps < self.p.cfg.steps
+        live = state.env_steps < state.budget
         return live & ~tree.finished & (state.env_steps - tree.last_change >= self.s.phase)
 
     def grow(self, state, need, key):

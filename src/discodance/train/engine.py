@@ -44,6 +44,7 @@ class TrainState(NamedTuple):
     env_steps: jax.Array   # () int32, all steps spent: training, guide search, random walks
     updates: jax.Array     # () int32
     episodes: jax.Array    # () int32 training episodes
+    budget: jax.Array      # () int32: the env-step budget; data, so raising it recompiles nothing
 
 
 def select(flag, new, old):
@@ -86,7 +87,7 @@ class Pieces:
                           skills=sk.init_skillset(self.capacity, cfg.skills, cfg.fifo_length),
                           replay=rb.init_replay(cfg.replay_size, self.obs_dim, self.action_dim, self.skill_dim,
                                                 self.extra),
-                          method_state=None, key=key, env_steps=zero, updates=zero, episodes=zero)
+                          method_state=None, key=key, env_steps=zero, updates=zero, episodes=zero, budget=zero)
 
     # ------------------------------------------------------------------ steps
     def learn(self, state: TrainState, agent, objective, replay, key, skills=None):
@@ -198,7 +199,7 @@ class SkillSetLoop:
 
     def episode(self, state: TrainState, random_actions: bool, learn: bool):
         p, cfg = self.p, self.p.cfg
-        live = state.env_steps < cfg.steps
+        live = state.env_steps < state.budget
         key, k_reset, k_skill, k_steps, k_rest, k_walk = jax.random.split(state.key, 6)
         z = self._sample_skill(k_skill, state.skills)
         env_state, agent, objective, replay, sums, n_updates = p.segment(
@@ -235,7 +236,7 @@ class SkillSetLoop:
         cfg = self.p.cfg
         if not cfg.grow:
             return jnp.asarray(False)
-        live = state.env_steps < cfg.steps
+        live = state.env_steps < state.budget
         return live & (sk.should_grow(state.skills, cfg.epsilon, cfg.growth_threshold) | self._stalled(state))
 
     def _stalled(self, state: TrainState):
@@ -310,7 +311,7 @@ class SkillSetLoop:
 class Engine(NamedTuple):
     """The compiled functions of one run; each takes and returns pytrees with a leading seed axis."""
 
-    init: Callable          # (keys) -> TrainState
+    init: Callable          # (keys, budgets) -> TrainState
     warmup: Callable        # (state) -> state: the uniform-random seed steps, no updates
     chunk: Callable         # (state) -> (state, metrics): check_every training steps
     needs_growth: Callable  # (state) -> (seeds,) bool
@@ -368,7 +369,7 @@ def make_engine(cfg, env) -> Engine:
         return jax.jit(mapped, donate_argnums=0 if donate else ())
 
     return Engine(
-        init=over_seeds(loop.init),
+        init=over_seeds(lambda key, budget: loop.init(key)._replace(budget=budget)),
         warmup=over_seeds(lambda s: episodes(s, warmup_episodes, random_actions=True, learn=False)[0], donate=True),
         chunk=over_seeds(lambda s: episodes(s, episodes_per_chunk, random_actions=False, learn=True), donate=True),
         needs_growth=over_seeds(loop.needs_growth),

@@ -33,10 +33,10 @@ def _bytes(tree) -> int:
     return sum(int(np.prod(x.shape)) * x.dtype.itemsize for x in jax.tree.leaves(tree))
 
 
-def estimate(engine, keys) -> list[tuple[str, int, str]]:
+def estimate(engine, keys, budgets) -> list[tuple[str, int, str]]:
     """(part, bytes, the settings that size it) for the largest buffers of the program."""
     cfg, p = engine.pieces.cfg, engine.pieces
-    state = jax.eval_shape(engine.init, keys)
+    state = jax.eval_shape(engine.init, keys, budgets)
     replay = _bytes(state.replay)
     rest = _bytes(state) - replay
     positions = _bytes(jax.eval_shape(engine.evaluate, state, keys))
@@ -60,9 +60,9 @@ def estimate(engine, keys) -> list[tuple[str, int, str]]:
     return parts
 
 
-def check(engine, keys, available: int | None = None) -> None:
+def check(engine, keys, budgets, available: int | None = None) -> None:
     """Refuse a program whose buffers would not fit in ``available`` bytes (the device's)."""
-    parts = estimate(engine, keys)
+    parts = estimate(engine, keys, budgets)
     total = sum(b for _, b, _ in parts)
     available = device_memory() if available is None else available
     if total > USABLE * available:

@@ -65,8 +65,13 @@ def make_env(cfg: Config):
 def build_engine(cfg: Config, env) -> Engine:
     """The run's program, refused before anything is compiled if it could not fit in memory."""
     engine = make_engine(cfg, env)
-    memory.check(engine, seed_keys(cfg, _INIT))
+    memory.check(engine, seed_keys(cfg, _INIT), budgets(cfg))
     return engine
+
+
+def budgets(cfg: Config):
+    """Every seed's env-step budget, as the training state holds it."""
+    return jnp.full((cfg.seeds,), cfg.steps, jnp.int32)
 
 
 def seed_keys(cfg: Config, purpose: int, chunk: int = 0):
@@ -124,8 +129,9 @@ def load_state(run: Run):
     if path is None:
         raise CheckpointError(f"{run.dir} has no checkpoint yet; train it first (or wait for the first "
                               f"checkpoint, every {run.cfg.checkpoint_every} steps)")
-    template = jax.eval_shape(run.engine.init, run.keys(_INIT))
-    return ckpt.load(path, template)
+    template = jax.eval_shape(run.engine.init, run.keys(_INIT), budgets(run.cfg))
+    state, meta = ckpt.load(path, template)
+    return state._replace(budget=budgets(run.cfg)), meta  # the config's: a resume may have raised it
 
 
 def evaluate(run: Run, state, chunk: int) -> dict:
@@ -153,7 +159,7 @@ class Trainer:
     def start(cls, cfg: Config, run_dir) -> "Trainer":
         run = new_run(cfg, run_dir)
         try:
-            state = run.engine.init(run.keys(_INIT))
+            state = run.engine.init(run.keys(_INIT), budgets(cfg))
             if run.engine.warmup_episodes:
                 state = run.engine.warmup(state)
         except BaseException:
@@ -175,8 +181,7 @@ class Trainer:
                                       f"can only grow on resume")
                 if ckpt.find(run.dir) is None:  # refuse a run without checkpoint before changing its config
                     load_state(run)
-                run.cfg = run.cfg.replace(steps=steps)
-                run.engine = build_engine(run.cfg, run.env)
+                run.cfg = run.cfg.replace(steps=steps)  # the engine stays: the budget is data of the state
                 rundir.write_text(run.dir / CONFIG, run.cfg.to_json() + "\n")
             state, meta = load_state(run)
         except BaseException:
