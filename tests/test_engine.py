@@ -28,6 +28,7 @@ BOTH = jnp.array([True, True])
 KEYS = jnp.stack([jax.random.PRNGKey(3), jax.random.PRNGKey(4)])
 
 
+@pytest.mark.slow
 def test_growth_does_not_recompile_and_new_skills_start_as_the_guide():
     engine, cfg = engine_for()
     state = started(engine)
@@ -53,6 +54,7 @@ def test_growth_does_not_recompile_and_new_skills_start_as_the_guide():
     assert float(m["guided_share"][0]) > 0  # apprentices are guided once a guide exists
 
 
+@pytest.mark.slow
 def test_a_seed_past_its_budget_is_frozen():
     engine, cfg = engine_for()
     state = started(engine)
@@ -68,13 +70,14 @@ def test_a_seed_past_its_budget_is_frozen():
     assert int(state.replay.size[0]) == replay_size[0] and int(state.replay.size[1]) > replay_size[1]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stall_steps", [0, 1000])
 def test_stalled_growth_after_a_guide(stall_steps):
     engine, cfg = engine_for(stall_steps=stall_steps)  # rho = 2, 4 skills
     state = started(engine)
     # 3 of 4 skills unconverged (not fewer than rho), a guide chosen, no growth for 5000 steps
     skills = state.skills._replace(accuracy_fifo=state.skills.accuracy_fifo.at[:, 0].set(0.9),
-                                   has_guide=BOTH)
+                                   has_guide=jnp.array([True, True]))  # (not BOTH: grow donates the state)
     state = state._replace(skills=skills, env_steps=jnp.array([5000, 5000], jnp.int32))
     need = bool(engine.needs_growth(state)[0])
     assert need == bool(stall_steps)
@@ -84,6 +87,7 @@ def test_stalled_growth_after_a_guide(stall_steps):
         assert int(state.skills.last_growth[0]) == 5000
 
 
+@pytest.mark.slow
 def test_diayn_has_a_fixed_uniform_skill_set():
     paper = resolve("maze/bottleneck", "diayn")
     assert paper.skills == paper.max_skills == 70 and paper.steps == 5_000_000
@@ -96,6 +100,7 @@ def test_diayn_has_a_fixed_uniform_skill_set():
     assert "r_guide" not in m and float(m["r_explore"][0]) == 0.0  # no exploration term
 
 
+@pytest.mark.slow
 def test_efficient_random_walk_queues_arrival_states_of_converged_skills():
     # epsilon tiny: every episode counts as converged and appends R = 10 random steps
     engine, cfg = engine_for(efficient_walk=True, epsilon=1e-6)
@@ -113,6 +118,7 @@ def test_efficient_random_walk_queues_arrival_states_of_converged_skills():
     assert bool(state.guide.queue.valid[0][state.guide.queue.skill[0] == info["guide"][0]].any())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("walk_fraction", [0.0, 0.2])
 def test_guide_search_points(walk_fraction):
     """With R = 0 the candidates are the skills' terminal states (the 'w/o random walk' ablation)."""

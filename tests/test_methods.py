@@ -40,6 +40,7 @@ def test_method_trains_evaluates_and_is_drawn(tmp_path, method, capsys):
     assert main(["plot", str(run)]) == 0
 
 
+@pytest.mark.slow
 @pytest.mark.matrix
 @pytest.mark.parametrize("maze", PAPER_MAZES)
 @pytest.mark.parametrize("method", METHODS)

@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 from discodance.core.errors import EXIT_INTERRUPTED, CheckpointError, ConfigError, DiscoDanceError
+from discodance.core.rundir import CONFIG, COVERAGE, COVERAGE_FIGURE, EVAL, SWEEP, read_table
 
 _TRAIN_DEFAULTS = {"env": "maze/bottleneck", "method": "disco-dance"}
 
@@ -62,7 +63,7 @@ def cmd_train(args) -> int:
     _print_summary(summary)
     from discodance.train.trainer import load_rollouts, write_figures
     figures = write_figures(trainer.run, load_rollouts(trainer.run), trainer.run.dir)
-    print(f"wrote {trainer.run.dir / 'eval.json'}, " + ", ".join(str(f) for f in figures))
+    print(f"wrote {trainer.run.dir / EVAL}, " + ", ".join(str(f) for f in figures))
     return 0
 
 
@@ -121,12 +122,11 @@ def cmd_eval(args) -> int:
     finally:
         run.close()
     _print_summary(summary)
-    print(f"wrote {out / 'eval.json'}")
+    print(f"wrote {out / EVAL}")
     return 0
 
 
 def cmd_plot(args) -> int:
-    from discodance.core.rundir import COVERAGE, SWEEP, read_table
     from discodance.eval import plots
     from discodance.train.trainer import load_rollouts, open_run, write_figures
 
@@ -147,7 +147,7 @@ def cmd_plot(args) -> int:
         names = [run_label(r.cfg.to_dict()) for r in runs]
         labels = [n if names.count(n) == 1 else f"{n} ({r.dir})" for n, r in zip(names, runs)]
         curves = {label: read_table(r.dir / COVERAGE) for label, r in zip(labels, runs)}
-        path = plots.compare_coverage(curves, Path(args.out) / "coverage.png",
+        path = plots.compare_coverage(curves, Path(args.out) / COVERAGE_FIGURE,
                                       title=f"state coverage on {runs[0].cfg.env} (mean ± std over seeds)")
         print(f"wrote {path}")
     return 0
@@ -156,7 +156,6 @@ def cmd_plot(args) -> int:
 def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
     """Per maze, every method's coverage curve on one axis, and every method's skills side by
     side (its lowest seed that can be drawn): on Bottleneck, the paper's Figure 4."""
-    from discodance.core.rundir import COVERAGE, read_table
     from discodance.eval import plots
     from discodance.sweep import sweep_runs
 
@@ -196,7 +195,6 @@ def panel_groups(runs: list[dict], label) -> list[list[dict]]:
 def _run_label(run_dir: Path, method: str) -> str:
     """The run's name in a figure, as in the tables (``presets.run_label``); ``method`` until
     the run has written its configuration."""
-    from discodance.core.rundir import CONFIG
     from discodance.presets import run_label
 
     config = run_dir / CONFIG
@@ -222,7 +220,6 @@ def _first_skills_panel(sweep_dir: Path, group: list[dict]):
 def _skills_panel(run_dir: Path):
     """(env, positions, active, guide, title) of a run's first seed, or None if it has not
     been evaluated; CheckpointError if it has neither rollouts nor a checkpoint to draw from."""
-    from discodance.core.rundir import EVAL
     from discodance.eval.paper import NAMES
     from discodance.presets import describe_settings, settings_changed
     from discodance.train.trainer import load_rollouts, open_run

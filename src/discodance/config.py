@@ -31,7 +31,7 @@ class Config:
     env: str = "maze/bottleneck"
     """Environment name, e.g. maze/bottleneck or maze/path/to/map.txt."""
     method: str = "disco-dance"
-    """Skill-discovery method: disco-dance, diayn, disdain, smm, aps, lsd, lsd-disco or upside."""
+    """Skill-discovery method, one of the registry's (methods/__init__.py; `discodance train --help` lists them)."""
     variant: str = ""
     """The named preset applied on top of the method's (docs/presets.md), e.g. no-random-walk."""
     seeds: int = 1
@@ -252,14 +252,19 @@ def _docstrings(cls) -> dict[str, str]:
             if isinstance(node, ast.AnnAssign) and isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant)}
 
 
+def _known(key: str) -> bool:
+    method, dot, field = key.partition(".")
+    if not dot:
+        return key in FIELDS
+    return method in methods.REGISTRY and field in own_fields(method)
+
+
 def check_keys(values: dict) -> None:
+    """Refuse unknown setting names, naming the closest known ones."""
     for key in values:
         if key in LEGACY:
             raise ConfigError(f"setting {key!r} is now called {LEGACY[key]!r}")
-        known = own_fields(key.partition(".")[0]) if "." in key and key.partition(".")[0] in methods.REGISTRY \
-            else None
-        if ("." in key and (known is None or key.partition(".")[2] not in known)) or ("." not in key
-                                                                                      and key not in FIELDS):
+        if not _known(key):
             close = difflib.get_close_matches(key, all_names(), n=3)
             hint = f" Did you mean {' or '.join(close)}?" if close else ""
             raise ConfigError(f"unknown setting {key!r}.{hint} See `discodance train --list-settings`.")

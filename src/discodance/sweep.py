@@ -83,14 +83,19 @@ def expand(methods: list[str], envs: list[str], seeds: int, seeds_per_run: int |
     specs = []
     for method in methods:
         variant_settings(split_method(method)[1])  # fail on an unknown variant now
-        # a method's own settings (disdain.members=...) go to that method's runs only
-        own = tuple(pair for pair in settings if pair.partition("=")[0].partition(".")[0].strip()
-                    in ("", split_method(method)[0]) or "." not in pair.partition("=")[0])
+        own = tuple(pair for pair in settings if _applies(pair, split_method(method)[0]))
         for env in envs:
             for offset in range(0, seeds, per_run):
                 specs.append(RunSpec(method=method, env=env, first_seed=first_seed + offset,
                                      seeds=min(per_run, seeds - offset), steps=steps, settings=own))
     return specs
+
+
+def _applies(pair: str, method: str) -> bool:
+    """Whether ``--set key=value`` is for runs of ``method``: a shared setting is for every run,
+    a method's own (``disdain.members=3``) for that method's runs only."""
+    key = pair.partition("=")[0].strip()
+    return "." not in key or key.partition(".")[0] == method
 
 
 def run_state(run_dir: Path, steps: int | None = None) -> str:
