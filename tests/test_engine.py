@@ -10,6 +10,10 @@ from discodance.train.engine import make_engine
 from discodance.train.trainer import make_env
 
 
+# the engines here compile the programs test_runs.py trains: one worker runs both, once
+pytestmark = pytest.mark.xdist_group("trained-run")
+
+
 def engine_for(method="disco-dance", env="maze/bottleneck", **overrides):
     """The engine of the tiny configuration with 2 seeds: the programs test_runs.py trains too,
     so that a worker finds them in the session's compilation cache."""
@@ -93,7 +97,9 @@ def test_diayn_has_a_fixed_uniform_skill_set():
     assert paper.skills == paper.max_skills == 70 and paper.steps == 5_000_000
     assert not paper.guide and not paper.grow and paper.priority == "uniform"
     assert resolve("maze/y", "diayn").skills == 50
-    engine, cfg = engine_for(method="diayn", skills=6, max_skills=6)
+    from conftest import RUN  # the diayn smoke run's settings (test_methods.py), whose programs it shares
+    cfg = resolve("maze/y", "diayn", {**RUN, "skills": 4, "max_skills": 4})
+    engine = make_engine(cfg, make_env(cfg))
     state = started(engine)
     state, m = engine.chunk(state)
     assert not bool(engine.needs_growth(state)[0])

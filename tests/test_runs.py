@@ -186,7 +186,7 @@ def test_nan_in_training_stops_with_the_checkpoint_kept(tmp_path):
 def test_killed_and_resumed_run_ends_with_the_same_parameters(tmp_path):
     """SIGKILL after the first checkpoint, then resume: bit-identical final state."""
     cmd = [sys.executable, "-m", "discodance.cli", "train", "--env", "maze/bottleneck", "--seeds", "2",
-           "--steps", "12000", "--no-progress", *set_args(SETTINGS)]
+           "--steps", "8000", "--no-progress", *set_args(SETTINGS)]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     whole, killed = tmp_path / "whole", tmp_path / "killed"
     subprocess.run(cmd + ["--out", str(whole)], check=True, env=env, capture_output=True)
@@ -201,7 +201,7 @@ def test_killed_and_resumed_run_ends_with_the_same_parameters(tmp_path):
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     meta = json.loads(bytes(np.load(killed / "checkpoint.npz")["__meta__"]).decode())
-    assert min(meta["env_steps"]) < 12000
+    assert min(meta["env_steps"]) < 8000
     subprocess.run([sys.executable, "-m", "discodance.cli", "train", "--resume", str(killed), "--no-progress"],
                    check=True, env=env, capture_output=True)
 

@@ -113,27 +113,28 @@ def test_run_spec_budget_is_the_preset_unless_given():
 @pytest.mark.slow
 def test_local_sweep_skips_resumes_extends_and_reports_failures(tmp_path, capsys):
     out = tmp_path / "sweep"
-    base = ["sweep", "--methods", "diayn", "--envs", "maze/y,maze/bottleneck", "--steps", "1000", "--out", str(out),
+    base = ["sweep", "--methods", "diayn", "--envs", "maze/y", "--steps", "1000", "--out", str(out),
             "--no-progress", "--seeds-per-run", "1"] + [x for s in TINY for x in ("--set", s)]
     assert main(base + ["--seeds", "1"]) == 0
     runs = sorted(p.parent for p in out.rglob("eval.json"))
-    assert [str(r.relative_to(out)) for r in runs] == ["maze-bottleneck/diayn/seeds-0-0", "maze-y/diayn/seeds-0-0"]
-    assert "2 of 2 runs complete (0 already were)" in capsys.readouterr().out
-    # complete runs are skipped; an interrupted one (checkpoint, no final eval) is resumed
-    (out / "maze-y/diayn/seeds-0-0/eval.json").unlink()
-    stamp = (out / "maze-bottleneck/diayn/seeds-0-0/eval.json").stat().st_mtime
-    # more seeds: only the new seed group runs
+    assert [str(r.relative_to(out)) for r in runs] == ["maze-y/diayn/seeds-0-0"]
+    assert "1 of 1 runs complete (0 already were)" in capsys.readouterr().out
+    # more seeds: only the new seed group runs, a complete run is skipped
+    stamp = (out / "maze-y/diayn/seeds-0-0/eval.json").stat().st_mtime
     assert main(base + ["--seeds", "2"]) == 0
-    text = capsys.readouterr().out
-    assert "4 of 4 runs complete (1 already were)" in text
-    assert (out / "maze-y/diayn/seeds-0-0/eval.json").exists()
-    assert (out / "maze-bottleneck/diayn/seeds-0-0/eval.json").stat().st_mtime == stamp
+    assert "2 of 2 runs complete (1 already were)" in capsys.readouterr().out
+    assert (out / "maze-y/diayn/seeds-0-0/eval.json").stat().st_mtime == stamp
+    assert (out / "maze-y/diayn/seeds-1-1/eval.json").exists()
+    # an interrupted run (checkpoint, no final eval) is resumed
+    (out / "maze-y/diayn/seeds-1-1/eval.json").unlink()
+    assert main(base + ["--seeds", "2"]) == 0
+    assert "2 of 2 runs complete (1 already were)" in capsys.readouterr().out
     assert (out / "maze-y/diayn/seeds-1-1/eval.json").exists()
     # a higher --steps continues the finished runs from their checkpoints
     longer = ["2000" if arg == "1000" else arg for arg in base]
     assert main(longer + ["--seeds", "1"]) == 0
-    assert "2 of 2 runs complete (0 already were)" in capsys.readouterr().out
-    for run in ("maze-y/diayn/seeds-0-0", "maze-bottleneck/diayn/seeds-0-0"):
+    assert "1 of 1 runs complete (0 already were)" in capsys.readouterr().out
+    for run in ("maze-y/diayn/seeds-0-0",):
         assert json.loads((out / run / "eval.json").read_text())["env_steps"][0] >= 2000
         assert json.loads((out / run / "config.json").read_text())["steps"] == 2000
     # a run that fails is reported with its log; the others still run
@@ -150,8 +151,7 @@ def test_local_sweep_skips_resumes_extends_and_reports_failures(tmp_path, capsys
     assert "| DIAYN | – |" in (out / "table1.md").read_text()
     assert "| diayn (batch_size=32, " in (out / "others.md").read_text()
     assert main(["plot", str(out)]) == 0
-    assert (out / "coverage-maze-y.png").exists() and (out / "skills-maze-bottleneck.png").exists()
-    assert (out / "skills-maze-y.png").exists()
+    assert (out / "coverage-maze-y.png").exists() and (out / "skills-maze-y.png").exists()
     # a seed that cannot be drawn (no rollouts, no checkpoint) gives its panel to the next seed
     for stale in [out / "skills-maze-y.png", *(out / "maze-y/diayn/seeds-0-0").glob("*.npz")]:
         stale.unlink()

@@ -81,22 +81,24 @@ def test_a_leaf_is_executed_after_its_ancestors_in_order():
 
 @pytest.mark.slow
 def test_upside_engine_grows_prunes_and_freezes():
-    from conftest import TINY
+    from conftest import RUN
+    from test_methods import SKILLS
 
     from discodance.presets import resolve
     from discodance.train.engine import make_engine
     from discodance.train.trainer import make_env
 
-    cfg = resolve("maze/bottleneck", "upside", {**TINY, "upside.phase": 500, "upside.n_max": 3})
+    # the upside smoke run's settings (test_methods.py), whose compiled programs it shares
+    cfg = resolve("maze/w", "upside", {**RUN, **SKILLS["upside"]})
     engine = make_engine(cfg, make_env(cfg))
     state = engine.warmup(engine.init(jax.random.PRNGKey(0)[None], jnp.array([cfg.steps], jnp.int32)))
     assert int(state.skills.n_active[0]) == 2 and int(state.method_state.group_parent[0]) == -1
-    # replay rows carry the diffusing flag: 5 directed steps (0) then 5 diffusing steps (1) per episode
-    tags = np.asarray(state.replay.data[0, :20, -1])
-    np.testing.assert_array_equal(tags, [0] * 5 + [1] * 5 + [0] * 5 + [1] * 5)
     seen = set()
-    for _ in range(12):
+    for i in range(12):
         state, _ = engine.chunk(state)
+        if i == 0:  # replay rows carry the diffusing flag: 5 directed steps (0), then 5 diffusing (1)
+            tags = np.asarray(state.replay.data[0, :20, -1])
+            np.testing.assert_array_equal(tags, [0] * 5 + [1] * 5 + [0] * 5 + [1] * 5)
         if bool(engine.needs_growth(state)[0]):
             before = jax.tree.map(lambda x: np.asarray(x[0]), (state.skills, state.method_state))
             state, info = engine.grow(state, jnp.array([True]), jax.random.PRNGKey(1)[None])
