@@ -85,7 +85,7 @@ def test_upside_refuses_an_update_interval_its_nodes_never_reach():
 def test_continuous_skills_refuse_guidance():
     with pytest.raises(ConfigError, match="aps has continuous skills"):
         resolve("maze/y", "aps", {"guide": True})
-    with pytest.raises(ConfigError, match="aps.knn_k=100 exceeds the batch size 64"):
+    with pytest.raises(ConfigError, match="aps.knn_k=100 exceeds the 64 states it searches among"):
         resolve("maze/y", "aps", {"aps.knn_k": 100})
 
 

@@ -55,34 +55,111 @@ def test_fifo_records_terminal_accuracy_and_wraps():
 
 
 # ---- the growth rule (Appendix A: fewer than rho unconverged -> add rho) ----------------------
+PAPER = sk.GrowthRule(5)                                   # <, mean, live, no fallback
+RELEASE = sk.GrowthRule(5, 0.5, "<=", "any", "frozen", 250_000)
+
+
+def played(histories, capacity=40, fifo_length=5, guide=None):
+    """A skill set whose skill i ended its episodes with the accuracies ``histories[i]``, in order."""
+    s = sk.init_skillset(capacity, len(histories), fifo_length)
+    for i, qs in enumerate(histories):
+        for q in qs:
+            s = sk.record_episode(s, i, q)
+    return s if guide is None else s._replace(guide=jnp.int32(guide), has_guide=jnp.asarray(True))
+
+
 def test_growth_rule():
     four_unconverged = skillset_with([0.9] * 26 + [0.1] * 4, capacity=100)
     five_unconverged = skillset_with([0.9] * 25 + [0.1] * 5, capacity=100)
-    assert bool(sk.should_grow(four_unconverged, 0.5, 5))
-    assert not bool(sk.should_grow(five_unconverged, 0.5, 5))
+    assert bool(sk.should_grow(four_unconverged, PAPER))
+    assert not bool(sk.should_grow(five_unconverged, PAPER))
     full = skillset_with([0.9] * 30, capacity=30)
-    assert not bool(sk.should_grow(full, 0.5, 5))  # no room left: the cap guard
+    assert not bool(sk.should_grow(full, PAPER))  # no room left: the cap guard
+
+
+def test_growth_comparison_fewer_than_or_at_most_rho():
+    five = skillset_with([0.9] * 25 + [0.1] * 5, capacity=100)
+    six = skillset_with([0.9] * 24 + [0.1] * 6, capacity=100)
+    at_most = PAPER._replace(compare="<=")
+    assert not bool(sk.should_grow(five, PAPER)) and bool(sk.should_grow(five, at_most))  # 5 < 5 no, 5 <= 5 yes
+    assert not bool(sk.should_grow(six, at_most))
+
+
+def test_convergence_test_mean_or_any_of_the_last_five():
+    s = played([[0.9, 0.9, 0.9, 0.9, 0.3],     # mean 0.78: converged; one episode <= 0.5: not for "any"
+                [0.6, 0.6, 0.6, 0.1, 0.1],     # mean 0.40: unconverged for both
+                [0.6, 0.6, 0.6, 0.6, 0.6],     # converged for both
+                [0.1, 0.9, 0.9, 0.9, 0.9, 0.9]])  # its 0.1 was pushed out of the FIFO of 5
+    np.testing.assert_array_equal(sk.unconverged(s, 0.5, "mean")[:4], [False, True, False, False])
+    np.testing.assert_array_equal(sk.unconverged(s, 0.5, "any")[:4], [True, True, False, False])
+    assert int(sk.growth_count(s, PAPER)) == 1 and int(sk.growth_count(s, PAPER._replace(test="any"))) == 2
+
+
+def test_growth_count_live_or_frozen_at_each_growth():
+    # 10 skills: 0-5 converged, 6-9 not, when the set grows by 5 (10-14, unconverged).
+    s = played([[0.9] * 5] * 6 + [[0.2] * 5] * 4, guide=0)
+    frozen = PAPER._replace(count="frozen")
+    grown, _ = sk.add_skills(s, 5, guide=0, unconverged_now=sk.unconverged(s, 0.5))
+    np.testing.assert_array_equal(grown.retired[:15], [True] * 6 + [False] * 9)
+    assert int(sk.growth_count(grown, PAPER)) == int(sk.growth_count(grown, frozen)) == 9
+    # the guide, crowded by its five copies, falls back to 0.3: the live count has it again
+    crowded = sk.record_episode(sk.record_episode(grown, 0, 0.3), 0, 0.3)   # mean 0.66 -> "any" only
+    for _ in range(5):
+        crowded = sk.record_episode(crowded, 0, 0.3)                          # mean 0.3
+    assert int(sk.growth_count(crowded, PAPER)) == 10
+    assert int(sk.growth_count(crowded, frozen)) == 9                         # retired for good
+    # 6 of the 9 still counted converge: live 4 (<= 5 grows at "<" too), frozen 3
+    done = crowded
+    for i in range(6, 12):
+        for _ in range(5):
+            done = sk.record_episode(done, i, 0.9)
+    assert int(sk.growth_count(done, PAPER)) == 4 and int(sk.growth_count(done, frozen)) == 3
+    # a second growth retires only skills converged now: skill 0 (unconverged now) was retired already
+    again, _ = sk.add_skills(done, 5, guide=7, unconverged_now=sk.unconverged(done, 0.5))
+    np.testing.assert_array_equal(again.retired[:20], [True] * 12 + [False] * 8)
+    # without the rule's mask nothing new retires
+    assert bool((sk.add_skills(done, 5, guide=7)[0].retired == done.retired).all())
 
 
 def test_stall_fallback_is_the_release_branch_b():
     # 6 of 30 unconverged: the paper's rule (fewer than rho = 5) does not fire.
     six = skillset_with([0.9] * 24 + [0.1] * 6, capacity=100, guide=3)
-    stalled = lambda s, steps, stall=250_000: bool(sk.growth_stalled(s, 0.5, 5, steps, stall))
-    assert not bool(sk.should_grow(six, 0.5, 5))
+    fallback = PAPER._replace(stall_steps=250_000)
+    stalled = lambda s, steps, rule=fallback: bool(sk.growth_stalled(s, rule, steps))
+    assert not bool(sk.should_grow(six, fallback))
     assert not stalled(six, 250_000) and stalled(six, 250_001)  # more than 250k since the last growth
-    assert not stalled(six, 10**6, stall=0)  # off: the paper
+    assert not stalled(six, 10**6, PAPER)  # off: the paper
     assert not stalled(six._replace(has_guide=jnp.asarray(False)), 10**6)  # needs a guide
-    assert stalled(skillset_with([0.9] * 21 + [0.1] * 9, capacity=100, guide=3), 10**6)  # 9 < 2 rho
-    assert not stalled(skillset_with([0.9] * 20 + [0.1] * 10, capacity=100, guide=3), 10**6)
+    # the release's threshold: at most rho + 5 = 10 counted (the old "< 2 rho" left 10 out)
+    assert stalled(skillset_with([0.9] * 20 + [0.1] * 10, capacity=100, guide=3), 10**6)
+    assert not stalled(skillset_with([0.9] * 19 + [0.1] * 11, capacity=100, guide=3), 10**6)
     assert not stalled(skillset_with([0.9] * 26 + [0.1] * 4, capacity=100, guide=3), 10**6)  # rule A's case
     # the stall growth adds rho skills and raises rho to 10 for good
     grown, _ = sk.add_skills(six, 5, guide=3, env_steps=250_001, stalled=True)
     assert int(grown.n_active) == 35 and int(grown.threshold_raise) == 5 and int(grown.last_growth) == 250_001
     assert not stalled(grown, 500_001) and stalled(grown, 500_002)
     nine = grown._replace(accuracy_fifo=grown.accuracy_fifo.at[:26].set(0.9))  # 9 unconverged
-    assert bool(sk.should_grow(nine, 0.5, 5))  # 9 < 10: the raised threshold
+    assert bool(sk.should_grow(nine, fallback))  # 9 < 10: the raised threshold
+    converged_first = lambda n: grown._replace(accuracy_fifo=jnp.zeros_like(grown.accuracy_fifo).at[:n].set(0.9))
+    assert stalled(converged_first(20), 10**6)           # 15 of 35 unconverged: at most rho + raise + rho
+    assert not stalled(converged_first(19), 10**6)       # 16
     again, _ = sk.add_skills(nine, 5, guide=3, env_steps=260_000)  # a regular growth keeps rho
     assert int(again.threshold_raise) == 5 and int(again.last_growth) == 260_000
+
+
+def test_the_release_rule_on_a_short_history():
+    """Every piece at once, worked by hand: 10 skills, rho = 5."""
+    histories = ([[0.9] * 5] * 5                      # 0-4 converged
+                 + [[0.9, 0.9, 0.9, 0.9, 0.4]] * 1    # 5: mean 0.82 -> converged by the mean, not by "any"
+                 + [[0.1] * 5] * 4)                   # 6-9 unconverged
+    s = played(histories, guide=0)
+    assert int(sk.growth_count(s, PAPER)) == 4 and bool(sk.should_grow(s, PAPER))        # 4 < 5
+    assert int(sk.growth_count(s, RELEASE)) == 5 and bool(sk.should_grow(s, RELEASE))    # 5 <= 5
+    grown, _ = sk.add_skills(s, 5, guide=0, unconverged_now=sk.unconverged(s, 0.5, "any"))
+    assert int(grown.retired.sum()) == 5                                                  # 0-4 retire; 5 does not
+    assert int(sk.growth_count(grown, RELEASE)) == 10                                     # 5, 6-9 and 10-14
+    assert not bool(sk.should_grow(grown, RELEASE))
+    assert not bool(sk.growth_stalled(grown, RELEASE, 250_000)) and bool(sk.growth_stalled(grown, RELEASE, 250_001))
 
 
 def test_add_skills_activates_slots_and_sets_the_guide():

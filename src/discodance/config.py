@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from discodance import methods
 from discodance.core.errors import ConfigError
 from discodance.skills.guide_selection import DENSITIES
-from discodance.skills.skillset import PRIORITIES
+from discodance.skills.skillset import COMPARISONS, CONVERGENCE_TESTS, GROWTH_COUNTS, PRIORITIES
 
 
 @dataclass
@@ -93,10 +93,19 @@ class Config:
     weight 1 (the paper's 'w/o guide coef' ablation, Table 2)."""
     growth_threshold: int = 5
     """rho: grow when fewer than rho skills are unconverged, by rho new skills."""
+    growth_compare: str = "<"
+    """Grow when the count of unconverged skills is '<' rho (the paper's "fewer than") or '<=' rho
+    (the release)."""
+    convergence_test: str = "mean"
+    """A skill is unconverged when the 'mean' of its last fifo_length accuracies is <= epsilon,
+    or when 'any' of them is (the release)."""
+    growth_count: str = "live"
+    """Which unconverged skills the growth rule counts: 'live', all of them; 'frozen', not those
+    converged at an earlier growth, for good (the release's converged marks)."""
     stall_steps: int = 0
     """The release's stall fallback (not in the paper): after more than this many env steps
-    without growth, with a guide chosen, grow if fewer than 2 rho skills are unconverged, and
-    raise rho by rho for good. 0 (the paper): off; the release: 250,000."""
+    without growth, with a guide chosen, grow if at most 2 rho skills are counted unconverged,
+    and raise rho by rho for good. 0 (the paper): off; the release: 250,000."""
     check_every: int = 10_000
     """Training environment steps between checks of the growth rule."""
     new_skill_init: str = "guide"
@@ -166,7 +175,8 @@ class Config:
 
 FIELDS = {f.name: f for f in dataclasses.fields(Config) if f.name != "own"}
 CHOICES = {"method": methods.METHODS, "priority": PRIORITIES, "density": DENSITIES,
-           "new_skill_init": ("guide", "scratch")}
+           "new_skill_init": ("guide", "scratch"), "growth_compare": COMPARISONS,
+           "convergence_test": CONVERGENCE_TESTS, "growth_count": GROWTH_COUNTS}
 # Settings of one method, named <method>_<field> before they moved into the method's module.
 LEGACY = {f"{m.name}_{f.name}": f"{m.name}.{f.name}" for m in methods.REGISTRY.values() if m.Settings
           for f in dataclasses.fields(m.Settings)}

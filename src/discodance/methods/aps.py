@@ -12,6 +12,10 @@ class Settings:
     """Dimension of the skills w and the features phi (paper: 5 on the 2D mazes)."""
     knn_k: int = 10
     """Neighbours of the particle entropy, the point itself included (paper: 10 on the 2D mazes)."""
+    entropy_batch: int = 0
+    """States the particle entropy seeks each transition's neighbours among: 0, the update's batch
+    (batch_size, 64 on the mazes: the paper ports APS onto its SAC); more, the batch and
+    entropy_batch - batch_size replay states beside it (URLB: k = 12 within 1,024)."""
 
 
 class ApsMethod(Method):
@@ -20,13 +24,21 @@ class ApsMethod(Method):
                "sampled afresh (evaluated on as many as the baselines have)")
     objective_type = Aps
     Settings = Settings
+    zero_allowed = ("entropy_batch",)
 
     def validate(self, cfg):
         super().validate(cfg)
-        require(cfg.own.knn_k <= cfg.batch_size, f"aps.knn_k={cfg.own.knn_k} exceeds the batch size {cfg.batch_size}")
+        among = cfg.own.entropy_batch or cfg.batch_size
+        require(cfg.own.entropy_batch == 0 or cfg.own.entropy_batch >= cfg.batch_size,
+                f"aps.entropy_batch={cfg.own.entropy_batch} is smaller than the batch it contains "
+                f"(batch_size={cfg.batch_size}): set it to 0 (the batch) or at least {cfg.batch_size}")
+        require(cfg.own.knn_k <= among, f"aps.knn_k={cfg.own.knn_k} exceeds the {among} states it searches among "
+                                        f"(aps.entropy_batch, else batch_size)")
 
     def objective(self, cfg, feature_dim, capacity, features):
-        return Aps(feature_dim, cfg.own.skill_dim, cfg.hidden_dim, cfg.lr, features, cfg.own.knn_k)
+        more = cfg.own.entropy_batch - cfg.batch_size if cfg.own.entropy_batch else 0
+        return Aps(feature_dim, cfg.own.skill_dim, cfg.hidden_dim, cfg.lr, features, cfg.own.knn_k,
+                   reference_size=more)
 
 
 METHOD = ApsMethod()

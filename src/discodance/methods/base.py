@@ -23,12 +23,13 @@ def require(ok: bool, message: str) -> None:
         raise ConfigError(message)
 
 
-def require_positive_ints(settings, prefix: str) -> None:
-    """Every int field of a settings dataclass is at least 1."""
+def require_positive_ints(settings, prefix: str, zero_allowed: tuple[str, ...] = ()) -> None:
+    """Every int field of a settings dataclass is at least 1 (those in ``zero_allowed``: 0)."""
     for field in dataclasses.fields(settings):
         value = getattr(settings, field.name)
-        if field.type in ("int", int) and value < 1:  # (a type or its name, as annotations give it)
-            raise ConfigError(f"{prefix}.{field.name} must be at least 1, got {value}")
+        least = 0 if field.name in zero_allowed else 1
+        if field.type in ("int", int) and value < least:  # (a type or its name, as annotations give it)
+            raise ConfigError(f"{prefix}.{field.name} must be at least {least}, got {value}")
 
 
 class Method:
@@ -37,6 +38,7 @@ class Method:
     objective_type = None   # its skill objective's class: ``discrete``, ``tracks_accuracy``
     Settings = None         # its own settings dataclass, or None
     replay_columns: tuple[str, ...] = ()  # per-transition columns its objective reads (Batch.extra)
+    zero_allowed: tuple[str, ...] = ()    # its own int settings for which 0 is a value (else at least 1)
 
     @property
     def discrete(self) -> bool:
@@ -50,7 +52,7 @@ class Method:
     def validate(self, cfg) -> None:
         """Refuse settings this method cannot train with, naming the way out."""
         if self.Settings is not None:
-            require_positive_ints(cfg.own, self.name)
+            require_positive_ints(cfg.own, self.name, self.zero_allowed)
         if not self.discrete:
             require(not (cfg.guide or cfg.grow), f"{self.name} has continuous skills: guidance and growth need "
                                                  f"discrete skills (set guide=false grow=false)")

@@ -16,15 +16,19 @@ class Aps:
     """Skills w on the unit sphere in R^d, features phi(s), a successor-feature critic
     Q = psi(s, a, w)^T w; r_explore = APT's particle entropy of phi(s') within the batch,
     r_skill = w^T phi(s') / ||phi(s')||. phi ascends r_skill. The entropy's distances are
-    divided by their running mean, as URLB does."""
+    divided by their running mean, as URLB does. With ``reference_size`` > 0 each transition's
+    neighbours are sought among the batch and that many more replay states (URLB estimates
+    within its update batch of 1,024; ours is 64)."""
 
     discrete = False
     tracks_accuracy = False
 
-    def __init__(self, feature_dim, skill_dim, hidden, lr, features, knn_k: int, knn_clip: float = 1e-4):
+    def __init__(self, feature_dim, skill_dim, hidden, lr, features, knn_k: int, knn_clip: float = 1e-4,
+                 reference_size: int = 0):
         self.feature_dim, self.skill_dim, self.hidden, self.features = feature_dim, skill_dim, hidden, features
         self.opt = optax.adam(lr)
         self.knn_k, self.knn_clip = knn_k, knn_clip
+        self.reference_size = reference_size
 
     def init(self, key) -> dict:
         params = nets.mlp_init(key, [self.feature_dim, self.hidden, self.hidden, self.skill_dim])
@@ -38,7 +42,11 @@ class Aps:
     def update(self, state, batch, skills, key):
         w = batch.skill
         phi = nets.mlp_apply(state["params"], self.features(batch.next_obs))
-        nearest = knn_distances(phi, self.knn_k)
+        among = phi
+        if self.reference_size:
+            more = nets.mlp_apply(state["params"], self.features(batch.extra["reference_obs"]))
+            among = jnp.concatenate([phi, more])
+        nearest = knn_distances(phi, self.knn_k, among)
         moments = running_moments(state["moments"], nearest)
         explore = apt_entropy_reward(nearest, moments[0], self.knn_clip)
         exploit = aps_exploit_reward(phi, w)

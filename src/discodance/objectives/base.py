@@ -32,10 +32,14 @@ class Objective(Protocol):
     ``discrete``: skills are slots of the skill set (else vectors, ``sample_skill`` draws one).
     ``tracks_accuracy``: it answers ``accuracy``, the q(z|s) that the skill set's apprentices,
     growth and prioritised sampling need; guidance and growth require it.
+    ``reference_size``: how many more next states, drawn from the replay beside the batch, the
+    update gets as ``batch.extra["reference_obs"]`` (a density estimated on a larger sample
+    than the update's batch, as APS's particle entropy may be); 0 for none.
     """
 
     discrete: bool
     tracks_accuracy: bool
+    reference_size: int
 
     def init(self, key) -> dict: ...
 

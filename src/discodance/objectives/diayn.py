@@ -24,6 +24,7 @@ class Diayn:
 
     discrete = True
     tracks_accuracy = True
+    reference_size = 0
 
     def __init__(self, feature_dim: int, capacity: int, hidden: int, lr: float, features):
         self.feature_dim, self.capacity, self.hidden = feature_dim, capacity, hidden
@@ -62,6 +63,7 @@ class WithDiscriminator:
 
     discrete = True
     tracks_accuracy = True
+    reference_size = 0
 
     def __init__(self, inner, discriminator: Diayn):
         self.inner, self.discriminator = inner, discriminator

@@ -21,6 +21,7 @@ class Disdain:
 
     discrete = True
     tracks_accuracy = True
+    reference_size = 0
 
     def __init__(self, feature_dim, capacity, hidden, lr, features, members: int, coef: float):
         self.single = Diayn(feature_dim, capacity, hidden, lr, features)

@@ -19,6 +19,7 @@ class Lsd:
 
     discrete = True
     tracks_accuracy = False
+    reference_size = 0
 
     def __init__(self, feature_dim, capacity, hidden, lr, features):
         self.feature_dim, self.capacity, self.hidden, self.features = feature_dim, capacity, hidden, features

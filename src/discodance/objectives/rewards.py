@@ -87,10 +87,12 @@ def centred_one_hot(skill, active):
     return jnp.where(active, (one_hot - 1.0 / n) * n / (n - 1), 0.0)
 
 
-def knn_distances(features, k: int):
-    """Distances of each row of ``features`` (B, d) to its k nearest rows, itself included
-    (distance 0), as URLB's particle entropy counts them: (B, k), ascending."""
-    d = jnp.sqrt(jnp.maximum(jnp.square(features[:, None, :] - features[None, :, :]).sum(-1), 0.0))
+def knn_distances(features, k: int, among=None):
+    """Distances of each row of ``features`` (B, d) to its k nearest rows of ``among`` (N, d;
+    default ``features``, which ``among`` should begin with), itself included (distance 0), as
+    URLB's particle entropy counts them: (B, k), ascending."""
+    among = features if among is None else among
+    d = jnp.sqrt(jnp.maximum(jnp.square(features[:, None, :] - among[None, :, :]).sum(-1), 0.0))
     return -jax.lax.top_k(-d, k)[0]
 
 

@@ -21,6 +21,7 @@ class Smm:
 
     discrete = True
     tracks_accuracy = True
+    reference_size = 0
 
     def __init__(self, feature_dim, capacity, hidden, features, settings):
         self.feature_dim, self.capacity, self.hidden, self.features = feature_dim, capacity, hidden, features

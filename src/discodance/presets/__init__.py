@@ -27,6 +27,10 @@ def paper_preset(method: str, env: str) -> dict:
     return {**preset, **flatten(methods.get(method).preset(level))}
 
 
+# The growth rule (skills/skillset.py: GrowthRule) as the paper's text reads it, and as the release has it.
+PAPER_RULE = {"growth_compare": "<", "convergence_test": "mean", "growth_count": "live", "stall_steps": 0, "skills": 30}
+RELEASE_RULE = {"growth_compare": "<=", "convergence_test": "any", "growth_count": "frozen", "stall_steps": 250_000}
+
 # The paper's ablations and variants as named presets (docs/presets.md): name -> settings.
 VARIANTS = {
     "no-guide-coef": ({"apprentice_weighting": False}, "Table 2: every skill an apprentice, weight 1"),
@@ -41,8 +45,11 @@ VARIANTS = {
     "cells": ({"density": "cells"}, "App. C: cell-count density"),
     "curriculum": ({"grow": True, "skills": 30, "max_skills": 100}, "App. E.4: a growing skill set (DIAYN, DISDAIN)"),
     "release": ({"discount": 0.9801, "priority": "softmax", "kl_clamp": True, "skills": 10, "episode_length": 50,
-                 "stall_steps": 250_000},
+                 **RELEASE_RULE},
                 "the authors' release's settings"),
+    "release-rule": (RELEASE_RULE, "the release's growth rule, every piece of it, from the preset's skills"),
+    "release-rule-10": ({**RELEASE_RULE, "skills": 10}, "the release's growth rule from its 10 initial skills"),
+    "paper-rule": (PAPER_RULE, "the growth rule as the paper's text reads, from 30 skills"),
 }
 
 

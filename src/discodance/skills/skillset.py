@@ -10,7 +10,7 @@ tests skills at s_T). It drives three rules:
 
 * apprentices: skills with accuracy <= eps are guided, weight (1 - accuracy)   (Eq. 5)
 * growth: when fewer than rho skills have accuracy <= eps, add rho skills      (App. A)
-  (optionally also the release's stall fallback, see ``growth_stalled``)
+  (each piece of the rule a setting, ``GrowthRule``; the release's rule is one choice of them)
 * prioritised sampling: p(z) proportional to the discriminator error 1 - acc   (App. A)
 """
 
@@ -35,6 +35,7 @@ class SkillSet(NamedTuple):
     growths: jax.Array         # () int32: how many times skills were added
     last_growth: jax.Array     # () int32: env step of the last growth (the stall fallback)
     threshold_raise: jax.Array # () int32: added to rho by each stall growth (the stall fallback)
+    retired: jax.Array         # (K,) bool: converged at some growth, out of a frozen count for good
 
 
 def init_skillset(capacity: int, n_initial: int, fifo_length: int) -> SkillSet:
@@ -46,7 +47,8 @@ def init_skillset(capacity: int, n_initial: int, fifo_length: int) -> SkillSet:
                     episodes=jnp.zeros((capacity,), jnp.int32),
                     guide=jnp.asarray(0, jnp.int32), has_guide=jnp.asarray(False),
                     growths=jnp.asarray(0, jnp.int32),
-                    last_growth=jnp.asarray(0, jnp.int32), threshold_raise=jnp.asarray(0, jnp.int32))
+                    last_growth=jnp.asarray(0, jnp.int32), threshold_raise=jnp.asarray(0, jnp.int32),
+                    retired=jnp.zeros((capacity,), bool))
 
 
 def guide_weight(accuracy, epsilon):
@@ -93,30 +95,85 @@ def sample_skill(key, skills: SkillSet, priority: str, floor: float):
     return jax.random.categorical(key, sampling_logits(skills, priority, floor)).astype(jnp.int32)
 
 
-def unconverged(skills: SkillSet, epsilon: float):
-    """(K,) active skills whose accuracy is at most eps."""
-    return skills.active & (skill_accuracy(skills) <= epsilon)
+COMPARISONS = ("<", "<=")
+CONVERGENCE_TESTS = ("mean", "any")
+GROWTH_COUNTS = ("live", "frozen")
+
+
+class GrowthRule(NamedTuple):
+    """When the skill set grows (Appendix A, "if most skills are discriminable enough"), piece
+    by piece, so that the paper's reading and the release's are both settings:
+
+    * ``compare``: grow when the count is ``<`` rho (the paper's "fewer than") or ``<=`` rho
+      (the release);
+    * ``test``: a skill is unconverged when the ``mean`` of its last F accuracies is <= eps
+      (ours), or when ``any`` of them is (the release's FIFO of (1 - q) 1(q <= eps): its mean is
+      nonzero as soon as one entry is);
+    * ``count``: ``live``, every unconverged skill counts; or ``frozen``, a skill converged at
+      some growth never counts again (the release's converged marks, refreshed at each growth);
+    * ``stall_steps``: the release's fallback, 0 for off (``growth_stalled``).
+
+    Stall growths raise rho for good (``SkillSet.threshold_raise``), as the release does.
+    """
+    threshold: int            # rho
+    epsilon: float = 0.5
+    compare: str = "<"
+    test: str = "mean"
+    count: str = "live"
+    stall_steps: int = 0
+
+
+def unconverged(skills: SkillSet, epsilon: float, test: str = "mean"):
+    """(K,) active skills that are not yet discriminable: the mean of their last F accuracies
+    is at most eps (``test="mean"``), or any one of them is (``test="any"``)."""
+    if test == "mean":
+        low = skill_accuracy(skills) <= epsilon
+    elif test == "any":
+        low = (skills.accuracy_fifo <= epsilon).any(-1)
+    else:
+        raise ValueError(f"unknown convergence test {test!r}; choose from {CONVERGENCE_TESTS}")
+    return skills.active & low
+
+
+def growth_count(skills: SkillSet, rule: GrowthRule):
+    """() the number the growth rule compares with rho: the unconverged skills, less the
+    skills retired at earlier growths when the count is ``frozen``."""
+    counted = unconverged(skills, rule.epsilon, rule.test)
+    if rule.count == "frozen":
+        counted = counted & ~skills.retired
+    elif rule.count != "live":
+        raise ValueError(f"unknown growth count {rule.count!r}; choose from {GROWTH_COUNTS}")
+    return counted.sum()
+
+
+def _at_most(count, threshold, compare: str):
+    if compare == "<":
+        return count < threshold
+    if compare == "<=":
+        return count <= threshold
+    raise ValueError(f"unknown comparison {compare!r}; choose from {COMPARISONS}")
 
 
 def _has_room(skills: SkillSet):
     return skills.n_active < skills.active.shape[0]
 
 
-def should_grow(skills: SkillSet, epsilon: float, threshold: int):
-    """The growth rule: fewer than ``threshold`` (rho) skills are unconverged, and there is room.
-    Stall growths (below) raise the threshold for good, as the release does."""
-    return (unconverged(skills, epsilon).sum() < threshold + skills.threshold_raise) & _has_room(skills)
+def should_grow(skills: SkillSet, rule: GrowthRule):
+    """The growth rule: the count is below rho (``compare``; rho plus its stall raises), and
+    there is room."""
+    return _at_most(growth_count(skills, rule), rule.threshold + skills.threshold_raise, rule.compare) & _has_room(skills)
 
 
-def growth_stalled(skills: SkillSet, epsilon: float, threshold: int, env_steps, stall_steps: int):
+def growth_stalled(skills: SkillSet, rule: GrowthRule, env_steps):
     """The release's fallback (not in the paper; off when ``stall_steps`` is 0): more than
-    ``stall_steps`` env steps since the last growth, a guide exists, and fewer than
-    2 rho unconverged skills (rho counting its raises). Such a growth raises rho by rho."""
-    if not stall_steps:
+    ``stall_steps`` env steps since the last growth, a guide exists, and a count of at most
+    rho + rho (rho counting its raises; the release's ``<= threshold + 5``), when the rule
+    itself does not fire. Such a growth raises rho by rho."""
+    if not rule.stall_steps:
         return jnp.asarray(False)
-    waited = env_steps - skills.last_growth > stall_steps
-    few = unconverged(skills, epsilon).sum() < 2 * threshold + skills.threshold_raise
-    return waited & skills.has_guide & few & _has_room(skills) & ~should_grow(skills, epsilon, threshold)
+    waited = env_steps - skills.last_growth > rule.stall_steps
+    few = growth_count(skills, rule) <= 2 * rule.threshold + skills.threshold_raise
+    return waited & skills.has_guide & few & _has_room(skills) & ~should_grow(skills, rule)
 
 
 def apprentice_weights(skills: SkillSet, epsilon: float, use_coefficient: bool = True):
@@ -131,14 +188,19 @@ def apprentice_weights(skills: SkillSet, epsilon: float, use_coefficient: bool =
     return jnp.where(skills.active & not_guide & skills.has_guide, w, 0.0)
 
 
-def add_skills(skills: SkillSet, n_new: int, guide, env_steps=0, stalled=False) -> tuple[SkillSet, jax.Array]:
+def add_skills(skills: SkillSet, n_new: int, guide, env_steps=0, stalled=False,
+               unconverged_now=None) -> tuple[SkillSet, jax.Array]:
     """Activate the next ``n_new`` free slots (fewer at capacity) and make ``guide`` the guide,
     at env step ``env_steps``; a ``stalled`` growth (the fallback) raises rho by ``n_new``.
+    Active skills outside ``unconverged_now`` (the rule's test just before this growth) retire
+    from a frozen count for good.
 
     New skills start unconverged (accuracy 0). Returns the new set and a (K,) mask of the
     slots just added.
     """
     capacity = skills.active.shape[0]
+    if unconverged_now is None:  # nothing retires
+        unconverged_now = skills.active
     idx = jnp.arange(capacity)
     new = (idx >= skills.n_active) & (idx < skills.n_active + n_new)
     return skills._replace(
@@ -148,4 +210,5 @@ def add_skills(skills: SkillSet, n_new: int, guide, env_steps=0, stalled=False) 
         fifo_next=jnp.where(new, 0, skills.fifo_next),
         guide=jnp.asarray(guide, jnp.int32), has_guide=jnp.asarray(True),
         growths=skills.growths + 1, last_growth=jnp.asarray(env_steps, jnp.int32),
-        threshold_raise=skills.threshold_raise + jnp.where(stalled, n_new, 0).astype(jnp.int32)), new
+        threshold_raise=skills.threshold_raise + jnp.where(stalled, n_new, 0).astype(jnp.int32),
+        retired=skills.retired | (skills.active & ~unconverged_now)), new

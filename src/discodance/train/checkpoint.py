@@ -22,7 +22,7 @@ from discodance.core.rundir import CHECKPOINT, PREVIOUS, replace_atomically
 _META = "__meta__"
 # State added after the first release of the format: a checkpoint without it resumes with the
 # initial value (zeros), which is what those runs had.
-_ADDED_LATER = (".skills.last_growth", ".skills.threshold_raise", ".budget")  # (the budget: set from the config)
+_ADDED_LATER = (".skills.last_growth", ".skills.threshold_raise", ".skills.retired", ".budget")  # (the budget: set from the config)
 # Where earlier versions kept what now lives elsewhere in the state (new prefix -> old prefix):
 # the objective and the guide policy sat in the agent, the walk queue and UPSIDE's tree at the top.
 # (Before that, the discriminator was the agent's ``disc`` and ``disc_opt``.)

@@ -96,6 +96,10 @@ class Pieces:
         k_batch, k_update = jax.random.split(key)
         batch = rb.sample(replay, k_batch, self.cfg.batch_size, self.obs_dim, self.action_dim, self.discrete,
                           self.extra)
+        if self.objective.reference_size:  # more states for a density estimate (objectives/base.py)
+            more = rb.sample(replay, jax.random.fold_in(k_batch, 1), self.objective.reference_size, self.obs_dim,
+                             self.action_dim, self.discrete, self.extra)
+            batch = batch._replace(extra={**batch.extra, "reference_obs": more.next_obs})
         return update(agent, objective, state.guide, state.skills if skills is None else skills, batch, k_update,
                       objective=self.objective, bonus=self.bonus, settings=self.sac)
 
@@ -186,6 +190,12 @@ class Pieces:
         return jnp.repeat(skills, self.cfg.eval_episodes, axis=0)
 
 
+def growth_rule(cfg) -> sk.GrowthRule:
+    """The config's growth rule (``skills/skillset.py: GrowthRule``)."""
+    return sk.GrowthRule(cfg.growth_threshold, cfg.epsilon, cfg.growth_compare, cfg.convergence_test,
+                         cfg.growth_count, cfg.stall_steps)
+
+
 class SkillSetLoop:
     """Episodes, growth and evaluation of a method with a skill set (every method but UPSIDE):
     DISCO-DANCE's growth and guide search where the config asks for them."""
@@ -237,11 +247,15 @@ class SkillSetLoop:
         if not cfg.grow:
             return jnp.asarray(False)
         live = state.env_steps < state.budget
-        return live & (sk.should_grow(state.skills, cfg.epsilon, cfg.growth_threshold) | self._stalled(state))
+        return live & (sk.should_grow(state.skills, growth_rule(cfg)) | self._stalled(state))
 
     def _stalled(self, state: TrainState):
-        cfg = self.p.cfg
-        return sk.growth_stalled(state.skills, cfg.epsilon, cfg.growth_threshold, state.env_steps, cfg.stall_steps)
+        return sk.growth_stalled(state.skills, growth_rule(self.p.cfg), state.env_steps)
+
+    def _add_skills(self, state: TrainState, guide, stalled):
+        rule = growth_rule(self.p.cfg)
+        return sk.add_skills(state.skills, rule.threshold, guide, state.env_steps, stalled,
+                             sk.unconverged(state.skills, rule.epsilon, rule.test))
 
     def grow(self, state: TrainState, need, key):
         """Choose a guide, freeze a copy of the policy, add rho skills initialised from it."""
@@ -249,11 +263,11 @@ class SkillSetLoop:
         agent, guide_state = state.agent, state.guide
         if cfg.guide:
             guide, cost = self._choose_guide(state, key)
-            skills, new = sk.add_skills(state.skills, cfg.growth_threshold, guide, state.env_steps, self._stalled(state))
+            skills, new = self._add_skills(state, guide, self._stalled(state))
             guide_state = guide_state._replace(actor=agent.actor)
         else:  # a growing skill set without guidance (the paper's curriculum baseline, App. E.4)
             guide, cost = jnp.asarray(-1, jnp.int32), jnp.asarray(0, jnp.int32)
-            skills, new = sk.add_skills(state.skills, cfg.growth_threshold, state.skills.guide, state.env_steps)
+            skills, new = self._add_skills(state, state.skills.guide, False)
             skills = skills._replace(has_guide=state.skills.has_guide)
         actor, critic, target = agent.actor, agent.critic, agent.target_critic
         if cfg.guide and cfg.new_skill_init == "guide":
@@ -353,7 +367,7 @@ def make_engine(cfg, env) -> Engine:
         skills = state.skills
         acc = sk.skill_accuracy(skills)
         return {"env_steps": state.env_steps, "updates": state.updates, "n_skills": skills.n_active,
-                "unconverged": sk.unconverged(skills, cfg.epsilon).sum(),
+                "unconverged": sk.growth_count(skills, growth_rule(cfg)),
                 "skill_accuracy": jnp.where(skills.active, acc, 0).sum() / skills.n_active,
                 "guide": jnp.where(skills.has_guide, skills.guide, -1), "growths": skills.growths}
 
