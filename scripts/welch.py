@@ -1,6 +1,5 @@
-"""Welch's t between two cells, from their runs' eval.json (seeds pooled within a side), or
-between a cell and a published mean ± std over n seeds. The t and standard-error figures in
-docs/reproduction.md come from it.
+"""Welch's t-test between two cells, from their runs' eval.json (seeds pooled within a side), or
+between a cell and a published mean ± std over n seeds (discodance.eval.stats, scipy's test).
 
     python scripts/welch.py RUN_DIR [RUN_DIR ...] -- RUN_DIR [RUN_DIR ...]
     python scripts/welch.py RUN_DIR [RUN_DIR ...] -- paper:MEAN,STD,N
@@ -9,7 +8,7 @@ import json
 import sys
 from pathlib import Path
 
-from discodance.eval.summary import mean_std
+from discodance.eval.stats import describe, summary, welch
 
 
 def side(args: list[str]) -> tuple[float, float, int]:
@@ -17,14 +16,7 @@ def side(args: list[str]) -> tuple[float, float, int]:
     if len(args) == 1 and args[0].startswith("paper:"):
         mean, std, n = args[0][len("paper:"):].split(",")
         return float(mean), float(std), int(n)
-    values = [c for run in args for c in json.loads((Path(run) / "eval.json").read_text())["coverage"]]
-    return (*mean_std(values), len(values))
-
-
-def ratio(difference: float, se: float) -> str:
-    """difference / se, or why there is none: a side whose seeds all agree (e.g. 100.0 three
-    times) has no spread to divide by."""
-    return f"{difference / se:.2f}" if se > 0 else "undefined (no spread)"
+    return summary([c for run in args for c in json.loads((Path(run) / "eval.json").read_text())["coverage"]])
 
 
 if __name__ == "__main__":
@@ -32,6 +24,4 @@ if __name__ == "__main__":
         sys.exit(__doc__)
     cut = sys.argv.index("--")
     (m1, s1, n1), (m2, s2, n2) = side(sys.argv[1:cut]), side(sys.argv[cut + 1:])
-    print(f"{m1:.2f} ± {s1:.2f} [{n1}] vs {m2:.2f} ± {s2:.2f} [{n2}]: difference {m1 - m2:+.2f}, "
-          f"Welch's t {ratio(m1 - m2, (s1 ** 2 / n1 + s2 ** 2 / n2) ** 0.5)}; "
-          f"in standard errors of the second mean {ratio(m1 - m2, s2 / n2 ** 0.5)}")
+    print(f"{m1:.2f} ± {s1:.2f} [{n1}] vs {m2:.2f} ± {s2:.2f} [{n2}]: {describe(welch(m1, s1, n1, m2, s2, n2))}")
