@@ -256,25 +256,48 @@ def test_table_keeps_runs_with_changed_settings_out_of_the_preset_cell(tmp_path)
     fake_run(tmp_path, "maze/s", "disco-dance", "", [80.0, 90.0], 2_000_000, first_seed=5, skills=10)
     fake_run(tmp_path, "maze/s", "disco-dance", "release", [70.0], 2_000_000)
     fake_run(tmp_path, "maze/y", "diayn", "", [50.0], 2_000_000)
+    fake_run(tmp_path, "maze/s", "disco-dance", "", [40.0], 2_000_000, first_seed=7, priority_floor=0.3)
     mean_action = fake_run(tmp_path, "maze/s", "disco-dance", "", [95.0], 2_000_000, first_seed=9)
     summary = json.loads((mean_action / "eval.json").read_text())  # re-evaluated in place, another protocol
     (mean_action / "eval.json").write_text(json.dumps({**summary, "deterministic": True, "eval_episodes": 5}))
     cells = tables.collect(tmp_path)
     assert cells[("s", "disco-dance")].coverage == [60.0, 62.0]
-    assert cells[("s", "disco-dance (eval_deterministic=True)")].coverage == [95.0]
+    assert tables.collect(tmp_path, actions="policy-mean")[("s", "disco-dance")].coverage == [95.0]  # its column
     assert cells[("s", "disco-dance (skills=10)")].coverage == [80.0, 90.0]
     assert "**61.0 ± 1.4** [2]" in tables.table1(cells) and "85.0 ± 7.1" not in tables.table1(cells)
     md = tables.others(cells)
     rows = {line.split(" | ")[0].strip("| "): line for line in md.splitlines()[2:]}
     assert md.splitlines()[0] == "| method | S |"  # only the mazes these runs are on; ours only
-    assert set(rows) == {"disco-dance (skills=10)", "disco-dance+release", "disco-dance (eval_deterministic=True)"}
-    assert "85.0 ± 7.1 [2]" in rows["disco-dance (skills=10)"] and "70.0 ± 0.0 [1]" in rows["disco-dance+release"]
-    assert "**95.0 ± 0.0** [1]" in rows["disco-dance (eval_deterministic=True)"]
+    assert set(rows) == {"disco-dance (skills=10)", "disco-dance+release", "disco-dance (priority_floor=0.3)"}
+    assert "**85.0 ± 7.1** [2]" in rows["disco-dance (skills=10)"] and "70.0 ± 0.0 [1]" in rows["disco-dance+release"]
     latex = tables.others(cells, latex=True)
     assert "\\begin{tabular}{lr}" in latex
     # the labels' underscores are LaTeX's subscript character: escaped, or the .tex does not compile
-    assert "disco-dance (eval\\_deterministic=True)" in latex and not re.search(r"(?<!\\)_", latex)
+    assert "disco-dance (priority\\_floor=0.3)" in latex and not re.search(r"(?<!\\)_", latex)
     assert tables.others({key: cells[key] for key in [("s", "disco-dance"), ("y", "diayn")]}) is None
+
+
+def test_table_shows_sampled_and_policy_mean_side_by_side_at_the_episode_horizon(tmp_path):
+    both = fake_run(tmp_path, "maze/w", "aps", "", [90.0, 80.0], 2_000_000)
+    summary = json.loads((both / "eval.json").read_text())
+    protocols = {"sampled": {"coverage": [90.0, 80.0]}, "policy-mean": {"coverage": [70.0, 74.0]}}
+    (both / "eval.json").write_text(json.dumps({**summary, "protocols": protocols}))
+    # an UPSIDE run from before the one protocol: whole executions, then cut to the episode length
+    old = fake_run(tmp_path, "maze/w", "upside", "", [99.0, 97.0], 2_000_000)
+    whole = tables.collect(tmp_path)
+    assert whole[("w", "upside [whole executions]")].coverage == [99.0, 97.0] and ("w", "upside") not in whole
+    summary = json.loads((old / "eval.json").read_text())
+    cut = {"sampled": {"coverage": [95.0, 93.0], "horizon": "episode"}}
+    (old / "eval.json").write_text(json.dumps({**summary, "protocols": cut}))
+    sampled, mean = tables.collect(tmp_path), tables.collect(tmp_path, actions="policy-mean")
+    assert sampled[("w", "upside")].coverage == [95.0, 93.0] and ("w", "upside") not in mean
+    assert mean[("w", "aps")].coverage == [70.0, 74.0]
+    md = tables.table1(sampled, mean_cells=mean)
+    header = md.splitlines()[0].split(" | ")
+    assert header[7:10] == ["W (ours)", "W (ours, policy mean)", "W (paper)"]
+    row = {line.split(" | ")[0].strip("| "): line.split(" | ") for line in md.splitlines()[2:]}
+    assert row["APS"][7:10] == ["85.0 ± 7.1 [2]", "72.0 ± 2.8 [2]", "81.5 ± 11.3"]
+    assert row["UPSIDE"][7:9] == ["**94.0 ± 1.4** [2]", "–"]
 
 
 def test_table_at_one_budget_from_coverage_csv(tmp_path):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from discodance.skills import skillset as sk
-from discodance.methods.upside import (ADD, FINALISE, REMOVE, Tree, add_children, choose_parent, leaves,
+from discodance.methods.upside import (ADD, FINALISE, REMOVE, Tree, add_children, choose_parent, first_steps, leaves,
                                      path_to_node, tree_step)
 
 K = 10
@@ -118,5 +118,23 @@ def test_upside_engine_grows_prunes_and_freezes():
                 assert tree.frozen[parent] and (tree.parent[new] == parent).all()
                 assert (tree.depth[new] == tree.depth[parent] + 1).all()
     assert "add" in seen or "remove" in seen
-    positions = engine.evaluate(state, jax.random.PRNGKey(2)[None])
-    assert positions.shape[-2] == cfg.own.max_depth * 5 + 10 + 1
+    evaluated = engine.evaluate(state, jax.random.PRNGKey(2)[None])
+    assert set(evaluated) == {"sampled", "policy-mean"}
+    for positions in evaluated.values():  # the one protocol: every execution cut to the episode length
+        assert positions.shape[-2] == engine.pieces.T + 1 == 31  # maze/w
+
+
+def test_an_execution_is_cut_to_the_episode_length_skipping_unused_ancestor_slots():
+    # max_depth 3 slots of T = 2 steps; a node with 1 ancestor; its own part 2 + 2 steps.
+    # layout: [start | slot 1 (used) | slot 2, slot 3 (unused: held at slot 1's end) | own part]
+    T, max_depth = 2, 3
+    start, slot1, unused, own = [0.0], [1.0, 2.0], [2.0] * 4, [3.0, 4.0, 5.0, 6.0]
+    padded = jnp.asarray(start + slot1 + unused + own)[:, None]
+    cut = np.asarray(first_steps(padded, 1, T, max_depth, horizon=4))[:, 0]
+    np.testing.assert_array_equal(cut, [0, 1, 2, 3, 4])   # the diffusing part (5, 6) lies past T = 4
+    longer = np.asarray(first_steps(padded, 1, T, max_depth, horizon=8))[:, 0]
+    np.testing.assert_array_equal(longer, [0, 1, 2, 3, 4, 5, 6, 6, 6])  # shorter than T: held at its end
+    root = jnp.asarray([0.0] + [0.0] * 6 + [3.0, 4.0, 5.0, 6.0])[:, None]  # a child of the start
+    np.testing.assert_array_equal(np.asarray(first_steps(root, 0, T, max_depth, horizon=3))[:, 0], [0, 3, 4, 5])
+    deep = jnp.asarray([0.0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10])[:, None]  # 3 ancestors: no padding
+    np.testing.assert_array_equal(np.asarray(first_steps(deep, 3, T, max_depth, horizon=5))[:, 0], [0, 1, 2, 3, 4, 5])

@@ -101,6 +101,9 @@ def _print_summary(summary: dict) -> None:
               f"{n} skills, {steps:,} env steps")
     print(f"{summary['method']} on {summary['env']}: coverage {summary['mean']:.2f} +- {summary['std']:.2f} "
           f"over {len(summary['seeds'])} seed(s)")
+    for name, protocol in summary.get("protocols", {}).items():
+        print(f"  {name} actions: {protocol['mean']:.2f} +- {protocol['std']:.2f} "
+              f"({', '.join(f'{c:.1f}' for c in protocol['coverage'])})")
 
 
 def cmd_eval(args) -> int:
@@ -261,7 +264,8 @@ def cmd_table(args) -> int:
     if args.at is not None and args.at < 1:
         raise DiscoDanceError(f"--at must be a positive number of env steps, got {args.at}")
     cells = tables.collect(args.sweep_dir, at=args.at)
-    if not cells:
+    mean_cells = tables.collect(args.sweep_dir, at=args.at, actions="policy-mean")
+    if not cells and not mean_cells:
         found = "no evaluations (coverage.csv) below it" if args.at else "no finished runs (no eval.json below it)"
         raise DiscoDanceError(f"{args.sweep_dir} holds {found}")
     out = Path(args.out or args.sweep_dir)
@@ -271,14 +275,14 @@ def cmd_table(args) -> int:
                               ("table2", tables.table2, "Table 2: DISCO-DANCE's components on Bottleneck"),
                               ("others", tables.others, "Runs neither paper table shows (variants, changed "
                                                         "settings, other mazes)")):
-        table = make(cells)
+        table = make(cells, mean_cells=mean_cells)
         if table is None:
             (out / f"{name}.md").unlink(missing_ok=True)  # a stale one from an earlier run
             (out / f"{name}.tex").unlink(missing_ok=True)
             continue
         markdown = table + "\n\n" + tables.note(args.at) + "\n"
         (out / f"{name}.md").write_text(markdown)
-        (out / f"{name}.tex").write_text(make(cells, latex=True) + "\n")
+        (out / f"{name}.tex").write_text(make(cells, latex=True, mean_cells=mean_cells) + "\n")
         print(f"{title}\n\n{markdown}")
         written += [f"{name}.md", f"{name}.tex"]
     print(f"wrote {out}/" + ", ".join(written))

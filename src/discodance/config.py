@@ -203,12 +203,19 @@ def flatten(values: dict) -> dict:
     return flat
 
 
+# Settings added after runs were made whose behaviour differs from the new default: such a run's
+# config.json lacks them and loads with the value it was made with.
+BEFORE_ADDED = {"upside.eval_horizon": "execution"}  # UPSIDE was evaluated over its whole executions
+
+
 def migrate(values: dict) -> dict:
-    """A config.json of an earlier version in this version's names: the baselines' settings,
-    once flat (``disdain_members``), become the method's own (``disdain.members``); those of
-    other methods than the run's, which that version wrote for every run, are dropped."""
+    """A config.json of an earlier version in this version's names (command-line layout): the
+    baselines' settings, once flat (``disdain_members``), become the method's own
+    (``disdain.members``); those of other methods than the run's, which that version wrote for
+    every run, are dropped; settings it lacks take the value it ran with (``BEFORE_ADDED``)."""
+    values = flatten(values)
     method = values.get("method", Config.method)
-    out = {}
+    out = {key: value for key, value in BEFORE_ADDED.items() if key.startswith(method + ".")}
     for key, value in values.items():
         if key in LEGACY:
             if LEGACY[key].startswith(method + "."):

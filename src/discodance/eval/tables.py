@@ -18,6 +18,7 @@ from pathlib import Path
 from discodance.core.rundir import CONFIG, COVERAGE, EVAL
 from discodance.eval import paper
 from discodance.eval.summary import at_budget, evaluations, mean_std
+from discodance.config import flatten, migrate
 from discodance.presets import run_label
 
 
@@ -59,13 +60,17 @@ class Cell:
         return mean_std(self.coverage)
 
 
-def collect(sweep_dir: Path, at: int | None = None) -> dict[tuple[str, str], Cell]:
-    """Every run under ``sweep_dir``: {(maze, label): Cell}, the label ``method[+variant]``
-    followed by any settings the run changed from that preset (``presets.run_label``).
+def collect(sweep_dir: Path, at: int | None = None, actions: str = "sampled") -> dict[tuple[str, str], Cell]:
+    """Every run under ``sweep_dir`` evaluated with ``actions`` ("sampled" or "policy-mean",
+    docs/coverage.md): {(maze, label): Cell}, the label ``method[+variant]`` followed by any
+    settings the run changed from that preset (``presets.run_label``), and "[whole executions]"
+    for UPSIDE runs evaluated past the episode length.
 
-    By default a run counts once finished (its eval.json). With ``at``, every run counts at its
-    evaluation for a budget of ``at`` env steps (``summary.at_budget``, from coverage.csv),
-    finished or not: one budget for runs trained to different lengths.
+    By default a run counts once finished (its eval.json, whose ``protocols`` hold each
+    protocol; an eval.json written before them holds only its run's own). With ``at``, every
+    run counts at its evaluation for a budget of ``at`` env steps (``summary.at_budget``, from
+    coverage.csv, which holds the run's own protocol), finished or not: one budget for runs
+    trained to different lengths.
     """
     cells: dict[tuple[str, str], Cell] = {}
     marker = COVERAGE if at is not None else EVAL
@@ -76,22 +81,51 @@ def collect(sweep_dir: Path, at: int | None = None) -> dict[tuple[str, str], Cel
         if at is None:
             summary = json.loads(path.read_text())
             config = {**config, **_protocol(summary)}
-            seeds = summary.get("seeds") or range(config.get("seed", 0), config.get("seed", 0) + len(summary["coverage"]))
-            chosen = {seed: (steps, cov, steps) for seed, steps, cov in zip(seeds, summary["env_steps"], summary["coverage"])}
+            coverage, horizon = protocol_coverage(summary, actions, horizon_of(config))
+            if coverage is None:
+                continue
+            seeds = summary.get("seeds") or range(config.get("seed", 0), config.get("seed", 0) + len(coverage))
+            chosen = {seed: (steps, cov, steps) for seed, steps, cov in zip(seeds, summary["env_steps"], coverage)}
         else:
+            if own_actions(config) != actions:
+                continue
+            horizon = horizon_of(config)
             chosen = {seed: (*at_budget(evals, at), evals[-1][0]) for seed, evals in evaluations(path.parent).items()}
         if not chosen:
             continue
         maze = config["env"].partition("/")[2] if config["env"].startswith("maze/") else config["env"]
-        cell = cells.setdefault((maze, run_label(config)), Cell({}, paper.BUDGET.get(maze, config["steps"])))
+        label = run_label(config) + (" [whole executions]" if horizon == "execution" else "")
+        cell = cells.setdefault((maze, label), Cell({}, paper.BUDGET.get(maze, config["steps"])))
         for seed, (steps, coverage, reach) in chosen.items():
             cell.add(seed, steps, coverage, reach)
     return cells
 
 
+def own_actions(config: dict) -> str:
+    """The protocol of a run's own evaluations (its coverage.csv, its eval.json's top level)."""
+    flat = flatten(migrate(config))
+    return "policy-mean" if flat.get("eval_deterministic") else "sampled"
+
+
+def horizon_of(config: dict) -> str:
+    """How far a run's evaluation rollouts went: "episode", or UPSIDE's "execution"."""
+    return flatten(migrate(config)).get("upside.eval_horizon", "episode")
+
+
+def protocol_coverage(summary: dict, actions: str, horizon: str) -> tuple[list[float] | None, str]:
+    """An eval.json's coverage per seed under ``actions`` (None where it was not evaluated so),
+    and the horizon it was evaluated at (``horizon``, the run's, unless the eval.json says)."""
+    horizon = summary.get("horizon", horizon)
+    if actions in summary.get("protocols", {}):
+        entry = summary["protocols"][actions]
+        return entry["coverage"], entry.get("horizon", horizon)
+    own = "policy-mean" if summary.get("deterministic") else "sampled"
+    return (summary["coverage"] if own == actions else None), horizon
+
+
 def _protocol(summary: dict) -> dict:
-    """How an eval.json was evaluated, as settings: a run re-evaluated in place under another
-    protocol (``discodance eval RUN --deterministic``) gets its own row, as any changed setting."""
+    """How an eval.json was evaluated, as settings: a run re-evaluated in place with another
+    number of rollouts gets its own row, as any changed setting; its actions are a column."""
     keys = {"deterministic": "eval_deterministic", "eval_episodes": "eval_episodes"}
     return {setting: summary[key] for key, setting in keys.items() if key in summary}
 
@@ -136,20 +170,23 @@ def _steps_span(cell: Cell) -> str:
     return fewest if fewest == most else f"{fewest}–{most}"
 
 
-def render(cells, rows: dict[str, str], columns: dict[str, str], paper_numbers, latex: bool) -> str:
-    """A table: one row per method, for each column our cell and the paper's side by side
-    (ours alone where ``paper_numbers`` is None)."""
+def render(cells, rows: dict[str, str], columns: dict[str, str], paper_numbers, latex: bool,
+           mean_cells: dict | None = None) -> str:
+    """A table: one row per method; for each column our cell (sampled actions), our cell with
+    the policy mean where ``mean_cells`` is given, and the paper's (where ``paper_numbers``),
+    side by side. Bold is the best sampled mean of a column."""
     best = best_means(cells, rows, columns)
-    if paper_numbers is None:
-        header = ["method"] + list(columns.values())
-    else:
-        header = ["method"] + [f"{name} ({'ours' if i % 2 == 0 else 'paper'})"
-                               for name in columns.values() for i in range(2)]
+    parts = ["ours"] + (["ours, policy mean"] if mean_cells is not None else []) + \
+        (["paper"] if paper_numbers is not None else [])
+    header = ["method"] + ([f"{name} ({part})" for name in columns.values() for part in parts]
+                           if len(parts) > 1 else list(columns.values()))
     lines = []
     for row, label in rows.items():
         line = [latex_text(label) if latex else label]
         for col in columns:
             line.append(_cell_text(cells, (col, row), best, latex))
+            if mean_cells is not None:
+                line.append(_cell_text(mean_cells, (col, row), set(), latex))
             if paper_numbers is not None:
                 reported = paper_numbers(row, col)
                 line.append("–" if reported is None else _fmt(*reported))
@@ -179,8 +216,9 @@ def note(at: int | None = None) -> str:
     return NOTE.replace("the final state coverage", what)
 
 
-NOTE = ("Mean ± sample std over seeds of the final state coverage (%); [n] seeds; bold: best mean of the "
-        "column; † fewer env steps than the paper's budget (2M on the 5x5 mazes, 5M on Bottleneck), the "
+NOTE = ("Mean ± sample std over seeds of the final state coverage (%), every skill rolled out for the "
+        "environment's episode length from a fresh reset, its actions sampled (ours) or the policy's mean "
+        "(ours, policy mean); [n] seeds; bold: best sampled mean of the column; † fewer env steps than the paper's budget (2M on the 5x5 mazes, 5M on Bottleneck), the "
         "cell's env steps per seed given after its seed count (fewest–most where its seeds differ); – no runs. "
         "The paper reports 10 seeds.")
 
@@ -192,15 +230,15 @@ def _maze_name(maze: str) -> str:
     return maze.upper() if len(maze) == 1 else maze.capitalize()
 
 
-def table1(cells, latex: bool = False) -> str:
+def table1(cells, latex: bool = False, mean_cells: dict | None = None) -> str:
     rows = {m: paper.NAMES[m] for m in paper.TABLE1_METHODS}
     cols = {m: _maze_name(m) for m in paper.TABLE1_MAZES}
-    return render(cells, rows, cols, lambda r, c: paper.TABLE1.get(r, {}).get(c), latex)
+    return render(cells, rows, cols, lambda r, c: paper.TABLE1.get(r, {}).get(c), latex, mean_cells)
 
 
-def table2(cells, latex: bool = False) -> str:
+def table2(cells, latex: bool = False, mean_cells: dict | None = None) -> str:
     return render(cells, paper.TABLE2_ROWS, {"bottleneck": "Bottleneck"},
-                  lambda r, c: paper.TABLE2.get(r), latex)
+                  lambda r, c: paper.TABLE2.get(r), latex, mean_cells)
 
 
 def _in_paper_tables(maze: str, label: str) -> bool:
@@ -208,7 +246,7 @@ def _in_paper_tables(maze: str, label: str) -> bool:
         (maze == "bottleneck" and label in paper.TABLE2_ROWS)
 
 
-def others(cells, latex: bool = False) -> str | None:
+def others(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
     """Every cell neither paper table shows (other variants, changed settings, user mazes),
     ours only; None when there is none."""
     keys = [key for key in cells if not _in_paper_tables(*key)]
@@ -217,4 +255,5 @@ def others(cells, latex: bool = False) -> str | None:
     rows = {label: label for label in sorted({label for _, label in keys})}
     mazes = [m for m in paper.TABLE1_MAZES if any(maze == m for maze, _ in keys)]
     mazes += sorted({maze for maze, _ in keys} - set(mazes))
-    return render({key: cells[key] for key in keys}, rows, {m: _maze_name(m) for m in mazes}, None, latex)
+    mean = None if mean_cells is None else {key: cell for key, cell in mean_cells.items() if key in keys}
+    return render({key: cells[key] for key in keys}, rows, {m: _maze_name(m) for m in mazes}, None, latex, mean)

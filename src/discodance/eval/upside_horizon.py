@@ -30,7 +30,7 @@ import numpy as np
 from discodance import envs
 from discodance.config import Config
 from discodance.core.rundir import CHECKPOINT, CONFIG, ROLLOUTS
-from discodance.eval.coverage import coverage
+from discodance.eval.coverage import coverage, coverage_counts
 from discodance.eval.summary import mean_std
 
 
@@ -71,32 +71,44 @@ def stored_depths(run_dir: Path):
     return z[depth], z[".skills.active"]
 
 
+def cut_executions(cfg: Config, rollouts, stored=None, where: str = "") -> dict:
+    """Per seed: coverage of the whole executions, coverage and buckets with each execution cut
+    to the episode length, and the longest execution; ``stored`` (``stored_depths``) checks the
+    depths read from the padding."""
+    env = envs.make(cfg.env)
+    T, H, max_depth = cfg.own.T, cfg.own.H, cfg.own.max_depth
+    own = T + H
+    out = {"full": [], "cut": [], "cut_buckets": [], "longest": [], "reachable": 0}
+    for seed in range(rollouts["positions"].shape[0]):
+        positions, active = rollouts["positions"][seed], rollouts["active"][seed]
+        nodes = [without_padding(positions[k], T, own, max_depth) for k in np.flatnonzero(active)]
+        depths = np.array([depth for _, depth in nodes])
+        if stored is not None:
+            truth = stored[0][seed][stored[1][seed]]
+            if not np.array_equal(np.sort(truth), np.sort(depths)):
+                sys.exit(f"{where}, seed {seed}: depths read from the padding {sorted(depths)} differ from "
+                         f"the checkpoint's {sorted(truth)}; these rollouts cannot be cut")
+        length = positions.shape[-2]
+        out["full"].append(coverage(env, positions[active].astype(np.float32)))
+        visited, out["reachable"] = coverage_counts(
+            env, np.stack([held_after(e, env.episode_length, length) for e, _ in nodes]))
+        out["cut"].append(100.0 * visited / out["reachable"])
+        out["cut_buckets"].append(visited)
+        out["longest"].append(int(depths.max()) * T + H)
+    return out
+
+
 def main(run_dirs: list[str]) -> None:
     for run in map(Path, run_dirs):
         cfg = Config.from_dict(json.loads((run / CONFIG).read_text()))
         rollouts = np.load(run / ROLLOUTS)
-        env = envs.make(cfg.env)
-        T, H, max_depth = cfg.own.T, cfg.own.H, cfg.own.max_depth
-        own = T + H
         stored = stored_depths(run)
-        full, cut, longest = [], [], []
-        for seed in range(rollouts["positions"].shape[0]):
-            positions, active = rollouts["positions"][seed], rollouts["active"][seed]
-            nodes = [without_padding(positions[k], T, own, max_depth) for k in np.flatnonzero(active)]
-            depths = np.array([depth for _, depth in nodes])
-            if stored is not None:
-                truth = stored[0][seed][stored[1][seed]]
-                if not np.array_equal(np.sort(truth), np.sort(depths)):
-                    sys.exit(f"{run}, seed {seed}: depths read from the padding {sorted(depths)} differ from "
-                             f"the checkpoint's {sorted(truth)}; this diagnostic cannot cut these rollouts")
-            length = positions.shape[-2]
-            full.append(coverage(env, positions[active].astype(np.float32)))
-            cut.append(coverage(env, np.stack([held_after(e, env.episode_length, length) for e, _ in nodes])))
-            longest.append(int(depths.max()) * T + H)
-        print(f"{run}: {cfg.env}, episode length {env.episode_length}")
-        print(f"  longest execution per seed (steps): {longest}")
-        print(f"  coverage, whole executions:   {_fmt(full)}   (the run's own: {_fmt(rollouts['coverage'])})")
-        print(f"  coverage, cut to {env.episode_length} steps: {_fmt(cut)}")
+        result = cut_executions(cfg, rollouts, stored, str(run))
+        length = envs.make(cfg.env).episode_length
+        print(f"{run}: {cfg.env}, episode length {length}")
+        print(f"  longest execution per seed (steps): {result['longest']}")
+        print(f"  coverage, whole executions:   {_fmt(result['full'])}   (the run's own: {_fmt(rollouts['coverage'])})")
+        print(f"  coverage, cut to {length} steps: {_fmt(result['cut'])}")
         if stored is not None:
             print("  depths read from the padding match the checkpoint's tree")
 

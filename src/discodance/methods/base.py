@@ -71,6 +71,11 @@ class Method:
         hooks); None: the skill set's loop."""
         return None
 
+    def eval_horizon(self, cfg) -> str:
+        """How far its evaluation rollouts go: 'episode', the environment's episode length from a
+        fresh reset (the one protocol, docs/coverage.md); UPSIDE may say 'execution'."""
+        return "episode"
+
     def figure_hints(self, cfg, pieces=None) -> tuple[str, dict]:
         """What the skills figure's title adds, and keyword arguments for drawing each skill."""
         return ("(guide skill in bold red)" if cfg.guide else ""), {}

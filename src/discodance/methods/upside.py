@@ -48,6 +48,13 @@ class Settings:
     """Env steps of training between two decisions on the children (not in the papers)."""
     max_depth: int = 20
     """The deepest a node may lie (bounds the length of an evaluation trajectory)."""
+    eval_horizon: str = "episode"
+    """How a node is evaluated: 'episode', its execution (ancestors' directed parts, its own,
+    its diffusing part) cut to the environment's episode length from a fresh reset, as every
+    other method's skill is (docs/coverage.md); 'execution', the whole execution, however long."""
+
+
+EVAL_HORIZONS = ("episode", "execution")
 
 
 class Tree(NamedTuple):
@@ -133,6 +140,16 @@ def path_to_node(tree: Tree, node, max_depth: int):
     return path.astype(jnp.int32), n
 
 
+def first_steps(padded, n_ancestors, T: int, max_depth: int, horizon: int):
+    """The first ``horizon`` steps of an execution laid out as [start, ``max_depth`` ancestor
+    slots of T steps (the first ``n_ancestors`` used), the node's own part]: (horizon + 1, d),
+    the unused slots skipped, held at the execution's last position if it is shorter."""
+    used = 1 + n_ancestors * T
+    t = jnp.arange(horizon + 1)
+    source = jnp.where(t < used, t, t + (max_depth - n_ancestors) * T)
+    return padded[jnp.minimum(source, padded.shape[0] - 1)]
+
+
 def _fresh_rows(params: dict, init_rows, new) -> dict:
     """Give the slots in ``new`` their initial skill rows back (a fresh policy for new nodes)."""
     trunk = params["trunk"]
@@ -171,13 +188,14 @@ class UpsideLoop:
         frozen = jax.tree.map(lambda q: q[node], tree.actors)
         return jax.tree.map(lambda f, a: jnp.where(tree.frozen[node], f, a), frozen, agent.actor)
 
-    def _ancestor_part(self, state, ancestor, env_state, key):
-        """One ancestor's directed part with its frozen policy (a no-op for ancestor -1)."""
+    def _ancestor_part(self, state, ancestor, env_state, key, deterministic: bool = False):
+        """One ancestor's directed part with its frozen policy (a no-op for ancestor -1); the
+        policy's mean action where ``deterministic``."""
         env, r = self.p.env, self.p.r
         actor = jax.tree.map(lambda q: q[jnp.maximum(ancestor, 0)], state.method_state.actors)
 
         def step(es, k):
-            moved = env.step(es, act(actor, es.obs, jnp.maximum(ancestor, 0), k, r))
+            moved = env.step(es, act(actor, es.obs, jnp.maximum(ancestor, 0), k, r, deterministic))
             es = jax.tree.map(lambda n, o: jnp.where(ancestor >= 0, n, o), moved, es)
             return es, env.position(es.obs)
 
@@ -259,10 +277,13 @@ class UpsideLoop:
                 {"guide": expanded, "search_steps": 0 * need})
 
     # ------------------------------------------------------------------ evaluation
-    def evaluate(self, state, key):
-        """``eval_episodes`` executions of every node: ancestors, own directed part, diffusing
-        part. Positions (K, E, max_depth * T + T + H + 1, d); a node with fewer ancestors
-        stays put at its start for the unused ancestor steps."""
+    def evaluate(self, state, key, deterministic: bool):
+        """``eval_episodes`` executions of every node (actions sampled, or the policies' means
+        where ``deterministic``): ancestors, own directed part, diffusing
+        part. With ``eval_horizon="episode"`` each is cut to the episode length: positions
+        (K, E, episode_length + 1, d), a node whose execution is shorter held at its end. With
+        "execution": (K, E, max_depth * T + T + H + 1, d), a node with fewer ancestors staying
+        put at its start for the unused ancestor steps."""
         p, env = self.p, self.p.env
         nodes = jnp.repeat(jnp.arange(p.capacity), p.cfg.eval_episodes)
         keys = jax.random.split(key, nodes.shape[0])
@@ -272,7 +293,7 @@ class UpsideLoop:
             start = env.reset(k_reset)
             path, _ = path_to_node(state.method_state, node, self.max_depth)
             env_state, path_positions = jax.lax.scan(
-                lambda es, xs: self._ancestor_part(state, xs[0], es, xs[1]), start,
+                lambda es, xs: self._ancestor_part(state, xs[0], es, xs[1], deterministic), start,
                 (path, jax.random.split(k_path, self.max_depth)))
             path_positions = path_positions.reshape(-1, path_positions.shape[-1])
             actor = self._node_actor(state, state.agent, node)
@@ -280,7 +301,7 @@ class UpsideLoop:
             def step(es, xs):
                 t, kk = xs
                 k_act, k_random = jax.random.split(kk)
-                a = act(actor, es.obs, node, k_act, p.r, p.cfg.eval_deterministic)
+                a = act(actor, es.obs, node, k_act, p.r, deterministic)
                 a = jnp.where(t >= self.directed, p.random_action(k_random), a)
                 es = env.step(es, a)
                 return es, env.position(es.obs)
@@ -288,7 +309,10 @@ class UpsideLoop:
             _, own = jax.lax.scan(step, env_state, (jnp.arange(self.segment_length),
                                                     jax.random.split(k_own, self.segment_length)))
             first = env.position(start.obs)[None]
-            return jnp.concatenate([first, path_positions, own], 0)
+            padded = jnp.concatenate([first, path_positions, own], 0)
+            if self.s.eval_horizon == "execution":
+                return padded
+            return first_steps(padded, (path >= 0).sum(), self.directed, self.max_depth, p.T)
 
         positions = jax.vmap(execute)(nodes, keys)
         return positions.reshape(p.capacity, p.cfg.eval_episodes, positions.shape[1], -1)
@@ -315,6 +339,8 @@ class UpsideMethod(Method):
         require(s.n_start <= s.n_max <= cfg.max_skills,
                 f"upside needs 1 <= upside.n_start <= upside.n_max <= max_skills, got {s.n_start}, {s.n_max}, "
                 f"{cfg.max_skills}")
+        require(s.eval_horizon in EVAL_HORIZONS,
+                f"upside.eval_horizon={s.eval_horizon!r} is not one of {', '.join(EVAL_HORIZONS)}")
         require(cfg.update_every <= s.T + s.H,
                 f"update_every={cfg.update_every} exceeds a node's {s.T + s.H} own steps (upside.T + upside.H): "
                 f"no update would ever run; lower update_every")
@@ -325,7 +351,12 @@ class UpsideMethod(Method):
     def make_loop(self, pieces):
         return UpsideLoop(pieces)
 
+    def eval_horizon(self, cfg):
+        return cfg.own.eval_horizon
+
     def figure_hints(self, cfg, pieces=None):
+        if cfg.own.eval_horizon == "episode":  # what coverage counts: each execution's first T steps
+            return ("(each node's execution, cut to the episode length)", {})
         # each node's own part, its directed part's end dotted
         return ("(each node's own part; dots end its directed part)",
                 {"start": cfg.own.max_depth * cfg.own.T, "node_ends": cfg.own.T})

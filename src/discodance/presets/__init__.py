@@ -56,6 +56,9 @@ VARIANTS = {
 # Config fields that say how long a run is and how it is kept, not what it learns: left out
 # when a run is compared with its preset (a cell of a table holds runs of every budget).
 BOOKKEEPING = ("env", "method", "variant", "seed", "seeds", "steps", "eval_every", "checkpoint_every")
+# Settings that say how a run is evaluated, not what it learns: a table shows them as columns
+# (docs/coverage.md), not as settings of a row.
+PROTOCOL = ("eval_deterministic", "upside.eval_horizon")
 
 
 def _preset_name(config: dict) -> str:
@@ -69,7 +72,7 @@ def settings_changed(config: dict) -> dict:
     config = flatten(migrate(config))
     preset = resolve(config["env"], _preset_name(config)).to_flat()
     return {key: value for key, value in config.items()
-            if key in preset and key not in BOOKKEEPING and value != preset[key]}
+            if key in preset and key not in BOOKKEEPING + PROTOCOL and value != preset[key]}
 
 
 def describe_settings(changed: dict) -> str:

@@ -315,11 +315,17 @@ class SkillSetLoop:
         return points, skill_of, state.skills.active[skill_of]
 
     # ------------------------------------------------------------------ evaluation
-    def evaluate(self, state: TrainState, key):
-        """``eval_episodes`` rollouts of every skill: positions (K, E, T+1, d)."""
+    def evaluate(self, state: TrainState, key, deterministic: bool):
+        """``eval_episodes`` rollouts of every skill, with sampled actions or (``deterministic``)
+        the policy's mean: positions (K, E, T+1, d)."""
         p = self.p
-        positions, _ = p.rollouts(state.agent.actor, p.eval_skills(), key, p.cfg.eval_deterministic)
+        positions, _ = p.rollouts(state.agent.actor, p.eval_skills(), key, deterministic)
         return positions.reshape(p.capacity, p.cfg.eval_episodes, p.T + 1, -1)
+
+
+# The evaluation protocols every evaluation runs, with the same resets (docs/coverage.md): each
+# skill's actions sampled from its policy, or the policy's mean.
+ACTIONS = {"sampled": False, "policy-mean": True}
 
 
 class Engine(NamedTuple):
@@ -388,6 +394,6 @@ def make_engine(cfg, env) -> Engine:
         chunk=over_seeds(lambda s: episodes(s, episodes_per_chunk, random_actions=False, learn=True), donate=True),
         needs_growth=over_seeds(loop.needs_growth),
         grow=over_seeds(loop.grow, donate=True),
-        evaluate=over_seeds(loop.evaluate),
+        evaluate=over_seeds(lambda s, k: {name: loop.evaluate(s, k, mean) for name, mean in ACTIONS.items()}),
         learn=lambda s, k: pieces.learn(s, s.agent, s.objective, s.replay, k),
         pieces=pieces, loop=loop, warmup_episodes=warmup_episodes, episodes_per_chunk=episodes_per_chunk)

@@ -135,14 +135,26 @@ def load_state(run: Run):
 
 
 def evaluate(run: Run, state, chunk: int) -> dict:
-    """Coverage per seed from ``eval_episodes`` rollouts of every active skill."""
-    positions = np.asarray(run.engine.evaluate(state, run.keys(_EVAL, chunk)))
+    """Coverage per seed from ``eval_episodes`` rollouts of every active skill, under both
+    protocols (``engine.ACTIONS``, same resets): ``protocols`` holds each one's coverage and
+    buckets; ``coverage``, ``buckets`` and ``positions`` are the run's own (``eval_deterministic``)."""
+    evaluated = run.engine.evaluate(state, run.keys(_EVAL, chunk))
     active = np.asarray(state.skills.active)
-    counts = [coverage_counts(run.env, positions[i][active[i]]) for i in range(len(run.seeds))]
-    visited = np.array([c[0] for c in counts])
-    reachable = counts[0][1]
-    return {"coverage": 100.0 * visited / reachable, "buckets": visited, "reachable": reachable,
-            "positions": positions, "active": active}
+    protocols = {}
+    for name, positions in evaluated.items():
+        positions = np.asarray(positions)
+        counts = [coverage_counts(run.env, positions[i][active[i]]) for i in range(len(run.seeds))]
+        visited, reachable = np.array([c[0] for c in counts]), counts[0][1]
+        protocols[name] = {"coverage": 100.0 * visited / reachable, "buckets": visited, "positions": positions}
+    own = protocols[actions_of(run.cfg)]
+    return {"coverage": own["coverage"], "buckets": own["buckets"], "reachable": reachable,
+            "positions": own["positions"], "active": active,
+            "protocols": {name: {k: v for k, v in p.items() if k != "positions"} for name, p in protocols.items()}}
+
+
+def actions_of(cfg: Config) -> str:
+    """The protocol whose coverage is a run's own (coverage.csv, eval.json's top level)."""
+    return "policy-mean" if cfg.eval_deterministic else "sampled"
 
 
 class Trainer:
@@ -280,23 +292,32 @@ class Trainer:
 
 
 def write_eval(run: Run, state, result: dict, out: Path | None = None) -> dict:
-    """Write ``eval.json`` (coverage per seed, mean and std) and the rollouts behind it
+    """Write ``eval.json`` (coverage per seed, mean and std under the run's protocol, and under
+    each protocol in ``protocols``; docs/runs.md) and the rollouts behind it
     (``rollouts.npz``, for figures without the checkpoint) into ``out`` (default: the run
     directory, whose eval.json is the run's result); return the summary."""
     out = Path(out or run.dir)
     save_rollouts(out, skill_rollouts(run, state, result))
-    cov = np.asarray(result["coverage"], float)
+    own = protocol_summary(result)
     summary = {
         "env": run.cfg.env, "method": run.cfg.method,
         "seeds": run.seeds, "env_steps": [int(s) for s in np.asarray(state.env_steps)],
-        "coverage": [round(float(c), 4) for c in cov], "buckets": [int(b) for b in result["buckets"]],
-        "reachable_buckets": int(result["reachable"]),
-        "mean": round(float(cov.mean()), 4), "std": round(float(cov.std(ddof=1)) if len(cov) > 1 else 0.0, 4),
+        "coverage": own["coverage"], "buckets": own["buckets"], "reachable_buckets": int(result["reachable"]),
+        "mean": own["mean"], "std": own["std"],
         "n_skills": [int(n) for n in np.asarray(result["active"]).sum(-1)],
         "eval_episodes": run.cfg.eval_episodes, "deterministic": run.cfg.eval_deterministic,
+        "horizon": methods.get(run.cfg.method).eval_horizon(run.cfg),
+        "protocols": {name: protocol_summary(p) for name, p in result.get("protocols", {}).items()},
     }
     rundir.write_json(out / EVAL, summary)  # last: a sweep takes eval.json for "done"
     return summary
+
+
+def protocol_summary(result: dict) -> dict:
+    """One protocol's coverage per seed, buckets, mean and sample std, as eval.json holds them."""
+    cov = np.asarray(result["coverage"], float)
+    return {"coverage": [round(float(c), 4) for c in cov], "buckets": [int(b) for b in result["buckets"]],
+            "mean": round(float(cov.mean()), 4), "std": round(float(cov.std(ddof=1)) if len(cov) > 1 else 0.0, 4)}
 
 
 def skill_rollouts(run: Run, state, result: dict) -> dict:
