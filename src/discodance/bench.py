@@ -71,7 +71,34 @@ def measure(env_name: str, method: str, seeds: int, chunks: int, overrides: dict
     steps = float((np.asarray(state.env_steps) - start).mean())
     updates = steps / cfg.update_every
     return {"seeds": seeds, "steps_per_s": steps / elapsed, "updates_per_s": updates / elapsed,
-            "first_chunk_s": compile_s, "flops_per_update": update_flops(engine, state), "cfg": cfg}
+            "first_chunk_s": compile_s, "flops_per_update": update_flops(engine, state), "cfg": cfg,
+            "update_s": update_seconds(engine, state, seeds),
+            "sim_steps_per_s": simulator_steps_per_s(env, seeds) if not env.pure_jax else None}
+
+
+def update_seconds(engine: Engine, state, seeds: int, reps: int = 20) -> float:
+    """Wall seconds of one update of every seed (the compiled update alone, after compilation)."""
+    learn = jax.jit(jax.vmap(engine.learn))
+    keys = jnp.stack([jax.random.PRNGKey(i) for i in range(seeds)])
+    jax.block_until_ready(learn(state, keys))
+    t0 = time.perf_counter()
+    for i in range(reps):
+        out = learn(state, keys + i)
+    jax.block_until_ready(out)
+    return (time.perf_counter() - t0) / reps
+
+
+def simulator_steps_per_s(env, batch: int, steps: int = 200) -> float:
+    """Env steps per second of a host simulator alone (step and observe), ``batch`` at a time."""
+    sim, rng = env.sim, np.random.default_rng(0)
+    states = sim.reset(np.arange(batch, dtype=np.uint32))
+    actions = rng.uniform(-sim.action_range, sim.action_range, (steps, batch, sim.action_dim)).astype(np.float32)
+    seeds = np.zeros(batch, np.uint32)
+    t0 = time.perf_counter()
+    for a in actions:
+        states = sim.step(states, a, seeds)
+        sim.observe(states)
+    return steps * batch / (time.perf_counter() - t0)
 
 
 def run(env_name: str = "maze/bottleneck", method: str = "disco-dance", seed_counts=(1, 10),
@@ -89,6 +116,12 @@ def run(env_name: str = "maze/bottleneck", method: str = "disco-dance", seed_cou
               f"{r['updates_per_s']:,.0f} updates/s per seed; update {r['flops_per_update'] / 1e6:.1f} MFLOP, "
               f"{achieved:.1f} GFLOP/s = {100 * r['fraction']:.0f}% of the matmul rate; "
               f"paper budget {budget / 1e6:g}M steps: {budget / r['steps_per_s'] / 60:.0f} min")
+        update_share = r["updates_per_s"] * r["update_s"]  # of the wall time, the updates' own
+        line = f"  the update alone: {r['update_s'] * 1e3:.2f} ms per update of every seed, {100 * update_share:.0f}% of wall time"
+        if r["sim_steps_per_s"] is not None:
+            line += (f"; the simulator alone: {r['sim_steps_per_s']:,.0f} env steps/s ({seeds} at a time); "
+                     f"outside the update: {100 * (1 - update_share):.0f}% of wall time")
+        print(line)
         results.append(r)
     if len(results) > 1:
         base = results[0]

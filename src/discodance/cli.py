@@ -43,6 +43,10 @@ def cmd_train(args) -> int:
         for name, doc in field_docs().items():
             print(f"{name} = {values[name]!r}\n    {doc}")
         return 0
+    if args.list_envs:
+        from discodance.envs import known_envs
+        print("\n".join(known_envs() + ["maze/<path to a map file>", "numpy-maze/<path to a map file>"]))
+        return 0
     if args.resume:
         _check_resume_flags(args)
         trainer = Trainer.resume(args.resume, steps=args.steps)
@@ -319,6 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--checkpoint-every", dest="checkpoint_every", type=int, help="env steps between checkpoints")
     p.add_argument("--no-progress", action="store_true", help="no progress display")
     p.add_argument("--list-settings", action="store_true", help="list every setting with its default and meaning")
+    p.add_argument("--list-envs", action="store_true", help="list every environment name")
     p.set_defaults(fn=cmd_train)
 
     p = sub.add_parser("eval", help="coverage per seed, mean +- std, written to DIR/eval.json (or --out FOLDER)")

@@ -46,6 +46,8 @@ class Config:
     """Skill trajectory length T; 0 takes the environment's (30 for the 5x5 mazes, 50 Bottleneck)."""
     action_range: float = 0.0
     """Per-axis action bound r; 0 takes the environment's (0.95, or 1.0 for Bottleneck)."""
+    ant_gear: float = 0.0
+    """The Ant mazes' actuator gear; 0 takes the maze's (30 on ant/u, 10 on ant/pi and ant/empty)."""
 
     # --- soft actor-critic ---------------------------------------------------------------
     hidden_dim: int = 128

@@ -53,6 +53,10 @@ class Env(Protocol):
         """The (x, y) position used for coverage and the x-y discriminator, shape (..., 2)."""
         ...
 
+    def coverage_buckets(self, bins: int):
+        """(bins, bins) bool indexed [ix, iy]: which buckets of ``extent`` coverage counts."""
+        ...
+
 
 class Batch(NamedTuple):
     """Transitions sampled from the replay: s, a, s', the skill z (a slot index or a vector),

@@ -2,7 +2,8 @@
 
 Names: ``maze/empty``, ``maze/y``, ``maze/w``, ``maze/s``, ``maze/bottleneck`` (the paper's
 2D mazes) or ``maze/<path to a map file>`` (a maze you drew; see docs/environments.md), in pure
-JAX; ``numpy-maze/<the same>``: the same mazes stepped on the host in NumPy (``envs/host.py``).
+JAX; ``numpy-maze/<the same>``: the same mazes stepped on the host in NumPy (``envs/host.py``);
+``ant/empty``, ``ant/u``, ``ant/pi``: the paper's Ant mazes in MuJoCo, on the host (``envs/ant.py``).
 """
 
 from __future__ import annotations
@@ -19,19 +20,29 @@ __all__ = ["Env", "EnvState", "Maze2D", "MazeLayout", "make", "known_envs", "maz
 
 
 FAMILIES = ("maze", "numpy-maze")
+ANT_MAZES = ("empty", "u", "pi")
 
 
 def known_envs() -> list[str]:
-    return [f"{family}/{m}" for family in FAMILIES for m in PAPER_MAZES]
+    return [f"{family}/{m}" for family in FAMILIES for m in PAPER_MAZES] + [f"ant/{m}" for m in ANT_MAZES]
 
 
-def make(name: str, episode_length: int | None = None, action_range: float | None = None) -> Env:
-    """Build an environment by name; ``episode_length`` and ``action_range`` override its defaults."""
+def make(name: str, episode_length: int | None = None, action_range: float | None = None,
+         ant_gear: float | None = None) -> Env:
+    """Build an environment by name; ``episode_length`` and ``action_range`` override its
+    defaults (the Ant mazes' actions are in [-1, 1], scaled by ``ant_gear``)."""
     if episode_length is not None and episode_length < 1:
         raise ConfigError(f"episode_length must be a positive number of steps, got {episode_length}")
     if action_range is not None and not action_range > 0:
         raise ConfigError(f"action_range must be positive, got {action_range}")
     family, _, rest = name.partition("/")
+    if family == "ant" and rest in ANT_MAZES:
+        if action_range not in (None, 1.0):
+            raise ConfigError(f"{name}'s actions are motor controls in [-1, 1]: leave action_range at 0 "
+                              f"and set ant_gear to scale their torque")
+        from discodance.envs.ant import AntMaze
+        from discodance.envs.host import HostEnv
+        return HostEnv(AntMaze(rest, name, episode_length=episode_length, gear=ant_gear))
     if family in FAMILIES and rest:
         if rest in PAPER_MAZES:
             layout = paper_layout(rest)
@@ -48,9 +59,11 @@ def make(name: str, episode_length: int | None = None, action_range: float | Non
 
 
 def maze_level(name: str) -> str:
-    """The paper's difficulty level of an environment name: 'easy' (5x5 mazes), 'hard'
-    (Bottleneck) or 'custom' (a user map)."""
-    maze = name.partition("/")[2]
+    """The paper's setting group of an environment name: 'easy' (5x5 mazes), 'hard'
+    (Bottleneck), 'custom' (a user map) or 'ant' (the Ant mazes)."""
+    family, _, maze = name.partition("/")
+    if family == "ant":
+        return "ant"
     if maze == "bottleneck":
         return "hard"
     return "easy" if maze in PAPER_MAZES else "custom"

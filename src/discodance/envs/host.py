@@ -47,6 +47,10 @@ class HostSimulator(Protocol):
         """The (x, y) used for coverage and the discriminator, (..., 2); on JAX arrays."""
         ...
 
+    def coverage_buckets(self, bins: int) -> np.ndarray:
+        """(bins, bins) bool: the buckets over ``extent`` that coverage counts."""
+        ...
+
 
 class HostState(NamedTuple):
     """``core.types.EnvState``'s fields and the simulator's state."""
@@ -76,7 +80,8 @@ class HostEnv:
         self.sim = sim
         self.name, self.obs_dim, self.action_dim = sim.name, sim.obs_dim, sim.action_dim
         self.action_range, self.episode_length, self.extent = sim.action_range, sim.episode_length, sim.extent
-        for attr in ("layout", "walls"):  # what coverage and the figures draw, where the simulator has it
+        self.coverage_buckets = sim.coverage_buckets
+        for attr in ("layout", "walls"):  # what the figures draw, where the simulator has it
             if hasattr(sim, attr):
                 setattr(self, attr, getattr(sim, attr))
         self._out = (jax.ShapeDtypeStruct((2 * sim.state_dim,), jnp.uint32),

@@ -121,6 +121,20 @@ class MazeLayout:
                         down[i, j_below + 1] = True
         return {"right": right, "left": left, "up": up, "down": down}
 
+    def reachable_buckets(self, bins: int) -> np.ndarray:
+        """Boolean (bins, bins) indexed [ix, iy]: coverage buckets (``bins`` x ``bins`` over the
+        extent) overlapping a reachable cell, the ones coverage counts (docs/coverage.md)."""
+        (xmin, xmax), (ymin, ymax) = self.extent
+        xs, ys = np.linspace(xmin, xmax, bins + 1), np.linspace(ymin, ymax, bins + 1)
+        out = np.zeros((bins, bins), bool)
+        for i, j in zip(*np.nonzero(self.reachable_cells())):
+            cx, cy = i + self.x_cells[0], j + self.y_cells[0]
+            # buckets whose open interior overlaps the cell [cx-0.5, cx+0.5] x [cy-0.5, cy+0.5]
+            bx = (xs[1:] > cx - 0.5 + 1e-9) & (xs[:-1] < cx + 0.5 - 1e-9)
+            by = (ys[1:] > cy - 0.5 + 1e-9) & (ys[:-1] < cy + 0.5 - 1e-9)
+            out |= bx[:, None] & by[None, :]
+        return out
+
     def reachable_cells(self) -> np.ndarray:
         """Boolean (nx, ny): cells reachable from the start cell (flood fill through open sides)."""
         sides = self.wall_sides()

@@ -171,6 +171,9 @@ class Maze2D:
         self._start_cell = jnp.asarray(layout.start_cell, jnp.float32)
         self._fixed_start = None if layout.fixed_start is None else jnp.asarray(layout.fixed_start, jnp.float32)
 
+    def coverage_buckets(self, bins: int):
+        return self.layout.reachable_buckets(bins)
+
     def position(self, obs):
         return obs[..., :2]
 

@@ -104,6 +104,9 @@ class NumpyMaze:
         self.action_range = float(action_range or layout.action_range)
         self._walls = Walls(layout)
 
+    def coverage_buckets(self, bins: int):
+        return self.layout.reachable_buckets(bins)
+
     def position(self, obs):
         return obs[..., :2]
 

@@ -3,9 +3,9 @@
 The maze's own extent is cut into 10 x 10 equal buckets. A bucket is visited when any
 point of any evaluation rollout falls in it; each transition s_t -> s_t+1 is densified
 to 30 evenly spaced points along its segment (endpoints included). Coverage is the
-visited share of the buckets a point can reach, in percent. Reachable buckets are
-computed from the layout (flood fill from the start cell): 68 for Y/W/S, 100 for
-Empty and Bottleneck. See docs/coverage.md for the choices and the release's bugs.
+visited share of the buckets the environment counts, in percent: on the 2D mazes those a
+point can reach (flood fill from the start cell: 68 for Y/W/S, 100 for Empty and
+Bottleneck), on the Ant mazes all 100. See docs/coverage.md for the choices and the release's bugs.
 """
 
 from __future__ import annotations
@@ -17,19 +17,10 @@ POINTS_PER_SEGMENT = 30
 
 
 def reachable_buckets(env, bins: int = BINS) -> np.ndarray:
-    """Boolean (bins, bins) indexed [ix, iy]: buckets overlapping a reachable cell."""
-    layout = env.layout
-    (xmin, xmax), (ymin, ymax) = layout.extent
-    xs, ys = np.linspace(xmin, xmax, bins + 1), np.linspace(ymin, ymax, bins + 1)
-    reach = layout.reachable_cells()
-    out = np.zeros((bins, bins), bool)
-    for i, j in zip(*np.nonzero(reach)):
-        cx, cy = i + layout.x_cells[0], j + layout.y_cells[0]
-        # buckets whose open interior overlaps the cell [cx-0.5, cx+0.5] x [cy-0.5, cy+0.5]
-        bx = (xs[1:] > cx - 0.5 + 1e-9) & (xs[:-1] < cx + 0.5 - 1e-9)
-        by = (ys[1:] > cy - 0.5 + 1e-9) & (ys[:-1] < cy + 0.5 - 1e-9)
-        out |= bx[:, None] & by[None, :]
-    return out
+    """Boolean (bins, bins) indexed [ix, iy]: the buckets coverage counts, as the environment
+    says (``env.coverage_buckets``): on the 2D mazes those overlapping a reachable cell, on
+    the Ant mazes all of them."""
+    return np.asarray(env.coverage_buckets(bins), bool)
 
 
 def densify(positions: np.ndarray, points_per_segment: int = POINTS_PER_SEGMENT) -> np.ndarray:

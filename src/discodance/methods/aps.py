@@ -26,6 +26,10 @@ class ApsMethod(Method):
     Settings = Settings
     zero_allowed = ("entropy_batch",)
 
+    def preset(self, level):
+        own = {"aps": {"knn_k": 5}} if level == "ant" else {}  # the paper's Ant values (App. D.3)
+        return {**super().preset(level), **own}
+
     def validate(self, cfg):
         super().validate(cfg)
         among = cfg.own.entropy_batch or cfg.batch_size

@@ -20,6 +20,10 @@ class DisdainMethod(Method):
     objective_type = Disdain
     Settings = Settings
 
+    def preset(self, level):
+        own = {"disdain": {"members": 20}} if level == "ant" else {}  # the paper's Ant values (App. D.3)
+        return {**super().preset(level), **own}
+
     def objective(self, cfg, feature_dim, capacity, features):
         return Disdain(feature_dim, capacity, cfg.hidden_dim, cfg.lr, features, cfg.own.members, cfg.own.coef)
 

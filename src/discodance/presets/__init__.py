@@ -13,17 +13,22 @@ from discodance.config import Config, build, check_keys, defaults, flatten, migr
 from discodance.core.errors import ConfigError
 from discodance.envs import maze_level
 
-# Pretraining budget per maze level (Appendix D.3): 2M frames easy/normal, 5M hard.
-BUDGET = {"easy": 2_000_000, "hard": 5_000_000, "custom": 2_000_000}
+# Pretraining budget per environment group (Appendix D.3): 2M frames easy/normal, 5M hard and Ant.
+BUDGET = {"easy": 2_000_000, "hard": 5_000_000, "custom": 2_000_000, "ant": 5_000_000}
+# The SAC settings per group (Appendix D.3): the 2D mazes', and the Ant mazes' (width 1,024,
+# batch 512, a 1M replay, entropy coefficient 0.6 as the paper gives for DISCO-DANCE there; the
+# baselines share the agent's settings).
+AGENT = {"2d": {"hidden_dim": 128, "batch_size": 64, "entropy_coef": 0.2, "lr": 3e-4, "discount": 0.99},
+         "ant": {"hidden_dim": 1024, "batch_size": 512, "entropy_coef": 0.6, "lr": 3e-4, "discount": 0.99,
+                 "replay_size": 1_000_000}}
 
 
 def paper_preset(method: str, env: str) -> dict:
-    """The settings the paper uses for ``method`` on ``env`` (2D mazes), by command-line name:
-    the shared ones, then the method's (its skill set; its own settings' defaults are the
+    """The settings the paper uses for ``method`` on ``env``, by command-line name: the shared
+    ones, then the method's (its skill set and its own settings; their defaults are the
     paper's values for the 2D mazes, Appendix D.3)."""
     level = maze_level(env)
-    preset = {"env": env, "method": method, "steps": BUDGET[level],
-              "hidden_dim": 128, "batch_size": 64, "entropy_coef": 0.2, "lr": 3e-4, "discount": 0.99}
+    preset = {"env": env, "method": method, "steps": BUDGET[level], **AGENT["ant" if level == "ant" else "2d"]}
     return {**preset, **flatten(methods.get(method).preset(level))}
 
 
@@ -50,6 +55,9 @@ VARIANTS = {
     "release-rule": (RELEASE_RULE, "the release's growth rule, every piece of it, from the preset's skills"),
     "release-rule-10": ({**RELEASE_RULE, "skills": 10}, "the release's growth rule from its 10 initial skills"),
     "paper-rule": (PAPER_RULE, "the growth rule as the paper's text reads, from 30 skills"),
+    "cpu": ({"hidden_dim": 128, "batch_size": 128, "replay_size": 300_000, "steps": 300_000, "eval_every": 50_000,
+             "checkpoint_every": 50_000},
+            "a CPU-sized Ant run: width 128, batch 128, 300k env steps (the paper's: 1,024, 512, 5M)"),
 }
 
 

@@ -59,7 +59,8 @@ class Run:
 
 
 def make_env(cfg: Config):
-    return envs.make(cfg.env, episode_length=cfg.episode_length or None, action_range=cfg.action_range or None)
+    return envs.make(cfg.env, episode_length=cfg.episode_length or None, action_range=cfg.action_range or None,
+                     ant_gear=cfg.ant_gear or None)
 
 
 def build_engine(cfg: Config, env) -> Engine:
