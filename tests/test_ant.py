@@ -126,3 +126,15 @@ def test_a_method_trains_and_evaluates_on_an_ant_maze(tmp_path, capsys):
     assert summary["reachable_buckets"] == 100 and set(summary["protocols"]) == {"sampled", "policy-mean"}
     assert all(1 <= b <= 100 for b in summary["buckets"])  # the start bucket at least
     assert (tmp_path / "run" / "skills.png").exists()
+
+
+def test_the_simulator_state_survives_the_trip_through_the_training_state(pi):
+    # the env state carries MuJoCo's float64 state as uint32 bits (envs/host.py); a checkpoint
+    # stores those bits, so a resumed run steps from exactly the state it stopped in
+    from discodance.envs.host import _pack, _unpack
+    states = pi.step(pi.reset(np.array([5, 6], np.uint32)), np.full((2, 8), 0.3, np.float32), np.zeros(2, np.uint32))
+    back = _unpack(_pack(states))
+    np.testing.assert_array_equal(back, states)
+    action = np.full((2, 8), -0.7, np.float32)
+    np.testing.assert_array_equal(pi.step(back, action, np.zeros(2, np.uint32)),
+                                  pi.step(states, action, np.zeros(2, np.uint32)))

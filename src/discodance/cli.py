@@ -99,6 +99,10 @@ def _check_resume_flags(args) -> None:
 
 
 def _print_summary(summary: dict) -> None:
+    if summary["mean"] is None:
+        print(f"{summary['method']} on {summary['env']}: {len(summary['seeds'])} seed(s) at "
+              f"{', '.join(f'{s:,}' for s in summary['env_steps'])} env steps (no coverage metric for this environment)")
+        return
     for seed, cov, b, n, steps in zip(summary["seeds"], summary["coverage"], summary["buckets"],
                                       summary["n_skills"], summary["env_steps"]):
         print(f"seed {seed}: coverage {cov:6.2f}% ({b}/{summary['reachable_buckets']} buckets), "

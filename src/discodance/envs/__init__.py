@@ -3,7 +3,8 @@
 Names: ``maze/empty``, ``maze/y``, ``maze/w``, ``maze/s``, ``maze/bottleneck`` (the paper's
 2D mazes) or ``maze/<path to a map file>`` (a maze you drew; see docs/environments.md), in pure
 JAX; ``numpy-maze/<the same>``: the same mazes stepped on the host in NumPy (``envs/host.py``);
-``ant/empty``, ``ant/u``, ``ant/pi``: the paper's Ant mazes in MuJoCo, on the host (``envs/ant.py``).
+``ant/empty``, ``ant/u``, ``ant/pi``: the paper's Ant mazes in MuJoCo, on the host (``envs/ant.py``);
+``dmc/<task>``: DeepMind Control's cheetah and quadruped for URLB's eight tasks (``envs/dmc.py``).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import difflib
 from pathlib import Path
 
 from discodance.core.types import Env, EnvState
+from discodance.envs.dmc import TASKS as DMC_TASKS  # (dm_control itself is imported when one is made)
 from discodance.envs.layouts import PAPER_MAZES, MazeLayout, load_maze_file, paper_layout
 from discodance.envs.maze2d import Maze2D
 from discodance.core.errors import ConfigError
@@ -24,7 +26,8 @@ ANT_MAZES = ("empty", "u", "pi")
 
 
 def known_envs() -> list[str]:
-    return [f"{family}/{m}" for family in FAMILIES for m in PAPER_MAZES] + [f"ant/{m}" for m in ANT_MAZES]
+    return ([f"{family}/{m}" for family in FAMILIES for m in PAPER_MAZES] + [f"ant/{m}" for m in ANT_MAZES]
+            + [f"dmc/{t}" for t in DMC_TASKS])
 
 
 def make(name: str, episode_length: int | None = None, action_range: float | None = None,
@@ -36,6 +39,10 @@ def make(name: str, episode_length: int | None = None, action_range: float | Non
     if action_range is not None and not action_range > 0:
         raise ConfigError(f"action_range must be positive, got {action_range}")
     family, _, rest = name.partition("/")
+    if family == "dmc" and rest in DMC_TASKS:
+        from discodance.envs.dmc import DmcSim
+        from discodance.envs.host import HostEnv
+        return HostEnv(DmcSim(rest, name, episode_length=episode_length))
     if family == "ant" and rest in ANT_MAZES:
         if action_range not in (None, 1.0):
             raise ConfigError(f"{name}'s actions are motor controls in [-1, 1]: leave action_range at 0 "
@@ -62,8 +69,8 @@ def maze_level(name: str) -> str:
     """The paper's setting group of an environment name: 'easy' (5x5 mazes), 'hard'
     (Bottleneck), 'custom' (a user map) or 'ant' (the Ant mazes)."""
     family, _, maze = name.partition("/")
-    if family == "ant":
-        return "ant"
+    if family in ("ant", "dmc"):
+        return family
     if maze == "bottleneck":
         return "hard"
     return "easy" if maze in PAPER_MAZES else "custom"

@@ -58,6 +58,32 @@ def draw_skills(ax, env, positions, active, guide: int | None, title: str = "", 
     ax.set_title(title, fontsize=9)
 
 
+def projected_skills_figure(positions, active, titles, path: Path, suptitle: str = "") -> Path:
+    """One panel per seed: every active skill's rollouts (S, K, E, T+1, d) projected onto the two
+    principal axes of all its points (for discriminator spaces of more than two dimensions)."""
+    n = len(positions)
+    fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.6), squeeze=False)
+    for ax, seed_positions, seed_active, title in zip(axes[0], positions, active, titles):
+        skills = np.nonzero(seed_active)[0]
+        points = np.asarray(seed_positions[skills], np.float64)
+        flat = points.reshape(-1, points.shape[-1])
+        mean = flat.mean(0)
+        axes_2d = np.linalg.svd(flat - mean, full_matrices=False)[2][:2].T  # (d, 2)
+        for color, k in zip(skill_colors(len(skills)), range(len(skills))):
+            for path_ in points[k]:
+                xy = (path_ - mean) @ axes_2d
+                ax.plot(xy[:, 0], xy[:, 1], color=color, lw=0.6, alpha=0.7)
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("first principal axis", fontsize=8)
+        ax.set_ylabel("second principal axis", fontsize=8)
+    if suptitle:
+        fig.suptitle(suptitle, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
 def skills_figure(env, positions, active, guides, titles, path: Path, suptitle: str = "", **tree) -> Path:
     """One panel per seed: positions (S, K, E, T+1, 2), active (S, K), guides (S,);
     ``tree`` passes ``start`` and ``node_ends`` for a skill tree (see ``draw_skills``)."""

@@ -27,7 +27,8 @@ class ApsMethod(Method):
     zero_allowed = ("entropy_batch",)
 
     def preset(self, level):
-        own = {"aps": {"knn_k": 5}} if level == "ant" else {}  # the paper's Ant values (App. D.3)
+        # the paper's Ant and DMC values (App. D.3)
+        own = {"ant": {"aps": {"knn_k": 5}}, "dmc": {"aps": {"knn_k": 12, "skill_dim": 10}}}.get(level, {})
         return {**super().preset(level), **own}
 
     def validate(self, cfg):

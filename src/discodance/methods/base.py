@@ -15,7 +15,7 @@ import dataclasses
 from discodance.core.errors import ConfigError
 
 # Fixed skill counts of the discrete baselines (Appendix D.3): 50 easy/normal, 70 hard.
-FIXED_SKILLS = {"easy": 50, "hard": 70, "custom": 50, "ant": 100}
+FIXED_SKILLS = {"easy": 50, "hard": 70, "custom": 50, "ant": 100, "dmc": 100}
 
 
 def require(ok: bool, message: str) -> None:
@@ -87,6 +87,8 @@ def fixed_skill_set(level: str) -> dict:
     return {"skills": n, "max_skills": n, "guide": False, "grow": False, "priority": "uniform"}
 
 
-def guided_skill_set() -> dict:
-    """DISCO-DANCE's skill set: 30 skills growing to at most 100, guided, sampled by error."""
-    return {"skills": 30, "max_skills": 100, "guide": True, "grow": True, "priority": "proportional"}
+def guided_skill_set(level: str) -> dict:
+    """DISCO-DANCE's skill set: 30 skills growing to at most 100, guided, sampled by error; on
+    DMC from 10 skills, the guide found by the efficient random walk (App. B, D.3)."""
+    dmc = {"skills": 10, "efficient_walk": True} if level == "dmc" else {}
+    return {"skills": 30, "max_skills": 100, "guide": True, "grow": True, "priority": "proportional", **dmc}

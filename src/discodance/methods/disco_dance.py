@@ -16,7 +16,7 @@ class DiscoDance(Method):
     objective_type = Diayn
 
     def preset(self, level):
-        return guided_skill_set()
+        return guided_skill_set(level)
 
     def objective(self, cfg, feature_dim, capacity, features):
         return Diayn(feature_dim, capacity, cfg.hidden_dim, cfg.lr, features)

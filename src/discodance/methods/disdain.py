@@ -21,7 +21,8 @@ class DisdainMethod(Method):
     Settings = Settings
 
     def preset(self, level):
-        own = {"disdain": {"members": 20}} if level == "ant" else {}  # the paper's Ant values (App. D.3)
+        # the paper's Ant and DMC values (App. D.3)
+        own = {"ant": {"disdain": {"members": 20}}, "dmc": {"disdain": {"members": 2, "coef": 10.0}}}.get(level, {})
         return {**super().preset(level), **own}
 
     def objective(self, cfg, feature_dim, capacity, features):

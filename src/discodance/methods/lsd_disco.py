@@ -13,7 +13,7 @@ class LsdDisco(Method):
     objective_type = WithDiscriminator
 
     def preset(self, level):
-        return guided_skill_set()
+        return guided_skill_set(level)
 
     def objective(self, cfg, feature_dim, capacity, features):
         return WithDiscriminator(Lsd(feature_dim, capacity, cfg.hidden_dim, cfg.lr, features),

@@ -34,6 +34,10 @@ class SmmMethod(Method):
     objective_type = Smm
     Settings = Settings
 
+    def preset(self, level):
+        own = {"smm": {"state_coef": 0.01}} if level == "dmc" else {}  # the paper's DMC value (App. D.3)
+        return {**super().preset(level), **own}
+
     def objective(self, cfg, feature_dim, capacity, features):
         return Smm(feature_dim, capacity, cfg.hidden_dim, features, cfg.own)
 

@@ -327,8 +327,8 @@ class UpsideMethod(Method):
     replay_columns = (DIFFUSING,)
 
     def preset(self, level):
-        # a tree of up to 100 nodes (the skills setting is unused); T = H = 50 on Ant (App. D.3)
-        own = {"upside": {"T": 50, "H": 50}} if level == "ant" else {}
+        # a tree of up to 100 nodes (the skills setting is unused); T = H = 50 on Ant, 125 on DMC (App. D.3)
+        own = {"ant": {"upside": {"T": 50, "H": 50}}, "dmc": {"upside": {"T": 125, "H": 125}}}.get(level, {})
         return {"skills": 2, "max_skills": 100, "guide": False, "grow": False, "priority": "uniform", **own}
 
     def validate(self, cfg):

@@ -13,14 +13,18 @@ from discodance.config import Config, build, check_keys, defaults, flatten, migr
 from discodance.core.errors import ConfigError
 from discodance.envs import maze_level
 
-# Pretraining budget per environment group (Appendix D.3): 2M frames easy/normal, 5M hard and Ant.
-BUDGET = {"easy": 2_000_000, "hard": 5_000_000, "custom": 2_000_000, "ant": 5_000_000}
-# The SAC settings per group (Appendix D.3): the 2D mazes', and the Ant mazes' (width 1,024,
-# batch 512, a 1M replay, entropy coefficient 0.6 as the paper gives for DISCO-DANCE there; the
-# baselines share the agent's settings).
+# Pretraining budget per environment group (Appendix D.3): 2M frames easy/normal and DMC, 5M hard and Ant.
+BUDGET = {"easy": 2_000_000, "hard": 5_000_000, "custom": 2_000_000, "ant": 5_000_000, "dmc": 2_000_000}
+# The SAC settings per group (Appendix D.3): the 2D mazes'; the Ant mazes' (width 1,024, batch 512, a 1M
+# replay, entropy coefficient 0.6 as the paper gives for DISCO-DANCE there; the baselines share the
+# agent's settings); DMC's (width 1,024, batch 1,024, a 1M replay, entropy coefficient 0.2).
 AGENT = {"2d": {"hidden_dim": 128, "batch_size": 64, "entropy_coef": 0.2, "lr": 3e-4, "discount": 0.99},
          "ant": {"hidden_dim": 1024, "batch_size": 512, "entropy_coef": 0.6, "lr": 3e-4, "discount": 0.99,
-                 "replay_size": 1_000_000}}
+                 "replay_size": 1_000_000},
+         "dmc": {"hidden_dim": 1024, "batch_size": 1024, "entropy_coef": 0.2, "lr": 3e-4, "discount": 0.99,
+                 "replay_size": 1_000_000,
+                 # no coverage to follow: one evaluation at the end (its rollouts, for the figure)
+                 "eval_every": 2_000_000, "eval_episodes": 1}}
 
 
 def paper_preset(method: str, env: str) -> dict:
@@ -28,7 +32,7 @@ def paper_preset(method: str, env: str) -> dict:
     ones, then the method's (its skill set and its own settings; their defaults are the
     paper's values for the 2D mazes, Appendix D.3)."""
     level = maze_level(env)
-    preset = {"env": env, "method": method, "steps": BUDGET[level], **AGENT["ant" if level == "ant" else "2d"]}
+    preset = {"env": env, "method": method, "steps": BUDGET[level], **AGENT.get(level, AGENT["2d"])}
     return {**preset, **flatten(methods.get(method).preset(level))}
 
 
@@ -57,7 +61,8 @@ VARIANTS = {
     "paper-rule": (PAPER_RULE, "the growth rule as the paper's text reads, from 30 skills"),
     "cpu": ({"hidden_dim": 128, "batch_size": 128, "replay_size": 300_000, "steps": 300_000, "eval_every": 50_000,
              "checkpoint_every": 50_000},
-            "a CPU-sized Ant run: width 128, batch 128, 300k env steps (the paper's: 1,024, 512, 5M)"),
+            "a CPU-sized Ant or DMC run: width 128, batch 128, 300k env steps (the paper's: 1,024, 512 or "
+            "1,024, 5M or 2M)"),
 }
 
 

@@ -45,6 +45,8 @@ class RunLog:
         rundir.append_rows(self.dir / rundir.METRICS, rows)
 
     def coverage(self, chunk: int, env_steps, coverage, buckets, reachable: int) -> None:
+        if not np.isfinite(np.asarray(coverage, float)).all():
+            return  # an environment without a coverage metric (DMC)
         rows = [{"chunk": chunk, "seed": s, "env_steps": int(env_steps[i]), "coverage": round(float(coverage[i]), 4),
                  "buckets": int(buckets[i]), "reachable": reachable} for i, s in enumerate(self.seeds)]
         rundir.append_rows(self.dir / rundir.COVERAGE, rows)

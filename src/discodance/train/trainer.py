@@ -26,7 +26,7 @@ from discodance.config import Config
 from discodance.core import rundir
 from discodance.core.errors import CheckpointError, ConfigError, TrainingDiverged
 from discodance.core.rundir import CONFIG, EVAL, ROLLOUTS
-from discodance.eval.coverage import coverage_counts
+from discodance.eval.coverage import BINS, coverage_counts
 from discodance.train import checkpoint as ckpt
 from discodance.train import memory
 from discodance.train.engine import Engine, make_engine
@@ -141,12 +141,15 @@ def evaluate(run: Run, state, chunk: int) -> dict:
     buckets; ``coverage``, ``buckets`` and ``positions`` are the run's own (``eval_deterministic``)."""
     evaluated = run.engine.evaluate(state, run.keys(_EVAL, chunk))
     active = np.asarray(state.skills.active)
+    measured = run.env.coverage_buckets(BINS) is not None  # (DMC has no coverage: NaN)
     protocols = {}
     for name, positions in evaluated.items():
         positions = np.asarray(positions)
-        counts = [coverage_counts(run.env, positions[i][active[i]]) for i in range(len(run.seeds))]
+        counts = [coverage_counts(run.env, positions[i][active[i]]) if measured else (0, 0)
+                  for i in range(len(run.seeds))]
         visited, reachable = np.array([c[0] for c in counts]), counts[0][1]
-        protocols[name] = {"coverage": 100.0 * visited / reachable, "buckets": visited, "positions": positions}
+        cov = 100.0 * visited / reachable if measured else np.full(len(run.seeds), np.nan)
+        protocols[name] = {"coverage": cov, "buckets": visited, "positions": positions}
     own = protocols[actions_of(run.cfg)]
     return {"coverage": own["coverage"], "buckets": own["buckets"], "reachable": reachable,
             "positions": own["positions"], "active": active,
@@ -317,6 +320,8 @@ def write_eval(run: Run, state, result: dict, out: Path | None = None) -> dict:
 def protocol_summary(result: dict) -> dict:
     """One protocol's coverage per seed, buckets, mean and sample std, as eval.json holds them."""
     cov = np.asarray(result["coverage"], float)
+    if not np.isfinite(cov).all():  # an environment without coverage: null in eval.json
+        return {"coverage": [None] * len(cov), "buckets": [int(b) for b in result["buckets"]], "mean": None, "std": None}
     return {"coverage": [round(float(c), 4) for c in cov], "buckets": [int(b) for b in result["buckets"]],
             "mean": round(float(cov.mean()), 4), "std": round(float(cov.std(ddof=1)) if len(cov) > 1 else 0.0, 4)}
 
@@ -361,9 +366,14 @@ def write_figures(run: Run, rollouts: dict, out: Path) -> list[Path]:
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    steps = int(rollouts["env_steps"].max())
+    if run.env.extent is None:  # no plane to draw on (DMC): the trajectories in the discriminator's space
+        titles = [f"seed {s}: {int(a.sum())} skills" for s, a in zip(run.seeds, rollouts["active"])]
+        return [plots.projected_skills_figure(rollouts["positions"], rollouts["active"], titles,
+                                              out / rundir.SKILLS_FIGURE, suptitle=f"{run.cfg.method} on {run.cfg.env} "
+                                              f"after {steps:,} env steps")]
     titles = [f"seed {s}: {c:.1f}% coverage, {int(a.sum())} skills"
               for s, c, a in zip(run.seeds, rollouts["coverage"], rollouts["active"])]
-    steps = int(rollouts["env_steps"].max())
     what, hints = methods.get(run.cfg.method).figure_hints(run.cfg)
     written = [plots.skills_figure(run.env, rollouts["positions"], rollouts["active"], rollouts["guides"], titles,
                                    out / rundir.SKILLS_FIGURE, suptitle=f"{run.cfg.method} on {run.cfg.env} after "
