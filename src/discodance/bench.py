@@ -76,15 +76,24 @@ def measure(env_name: str, method: str, seeds: int, chunks: int, overrides: dict
             "sim_steps_per_s": simulator_steps_per_s(env, seeds) if not env.pure_jax else None}
 
 
-def update_seconds(engine: Engine, state, seeds: int, reps: int = 20) -> float:
-    """Wall seconds of one update of every seed (the compiled update alone, after compilation)."""
-    learn = jax.jit(jax.vmap(engine.learn))
+def update_seconds(engine: Engine, state, seeds: int, reps: int = 50) -> float:
+    """Wall seconds of one update of every seed: ``reps`` updates in one compiled scan (no
+    per-call dispatch), each seed batched as the engine batches it (one seed unbatched)."""
     keys = jnp.stack([jax.random.PRNGKey(i) for i in range(seeds)])
-    jax.block_until_ready(learn(state, keys))
+    learn = jax.vmap(engine.learn) if seeds > 1 else engine.learn
+    if seeds == 1:
+        state, keys = jax.tree.map(lambda x: x[0], state), keys[0]
+
+    @jax.jit
+    def many(state, keys):
+        def body(total, i):
+            agent = learn(state, jax.random.fold_in(keys, i) if seeds == 1 else jax.vmap(jax.random.fold_in, (0, None))(keys, i))[0]
+            return total + sum(jnp.sum(leaf) for leaf in jax.tree.leaves(agent.actor)), None
+        return jax.lax.scan(body, jnp.zeros(()), jnp.arange(reps))[0]
+
+    jax.block_until_ready(many(state, keys))
     t0 = time.perf_counter()
-    for i in range(reps):
-        out = learn(state, keys + i)
-    jax.block_until_ready(out)
+    jax.block_until_ready(many(state, keys))
     return (time.perf_counter() - t0) / reps
 
 
