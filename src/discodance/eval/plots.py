@@ -27,6 +27,16 @@ def draw_walls(ax, env) -> None:
     ax.set_yticks([])
 
 
+def _save(fig, path: Path, suptitle: str = "", dpi: int = 130) -> Path:
+    """Title, lay out, write and close a figure."""
+    if suptitle:
+        fig.suptitle(suptitle, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return Path(path)
+
+
 def skill_colors(n: int):
     cmap = plt.get_cmap("hsv")
     return [cmap(i / max(n, 1)) for i in range(n)]
@@ -76,12 +86,7 @@ def projected_skills_figure(positions, active, titles, path: Path, suptitle: str
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("first principal axis", fontsize=8)
         ax.set_ylabel("second principal axis", fontsize=8)
-    if suptitle:
-        fig.suptitle(suptitle, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path, suptitle, dpi=110)
 
 
 def skills_figure(env, positions, active, guides, titles, path: Path, suptitle: str = "", **tree) -> Path:
@@ -96,12 +101,7 @@ def skills_figure(env, positions, active, guides, titles, path: Path, suptitle: 
             draw_skills(ax, env, positions[i], active[i], guides[i], titles[i], **tree)
         else:
             ax.axis("off")
-    if suptitle:
-        fig.suptitle(textwrap.fill(suptitle, width=int(14 * max(3.2 * cols, 4.5))), fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path, textwrap.fill(suptitle, width=int(14 * max(3.2 * cols, 4.5))), dpi=130)
 
 
 def coverage_curve(rows: list[dict], path: Path, label: str = "", ax=None, color=None) -> Path | None:
@@ -164,9 +164,4 @@ def panels_figure(panels, path: Path, suptitle: str = "") -> Path:
         draw_skills(ax, env, positions, active, guide if guide >= 0 else None, title)
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
-    if suptitle:
-        fig.suptitle(suptitle, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path, suptitle, dpi=130)
