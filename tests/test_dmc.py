@@ -132,3 +132,18 @@ def test_a_method_trains_on_dmc(tmp_path, capsys):
     assert summary["mean"] is None and summary["env_steps"] == [1500, 1500]  # no coverage on DMC
     assert "no coverage metric" in capsys.readouterr().out
     assert (tmp_path / "run" / "skills.png").exists()  # the trajectories in the discriminator's space
+
+
+def test_skill_frames_render_each_skill_off_screen(cheetah):
+    import jax
+
+    from discodance.agents import networks as nets
+    from discodance.eval.frames import skill_frames
+    actor = nets.actor_init(jax.random.PRNGKey(0), cheetah.obs_dim, cheetah.action_dim, capacity=4, hidden=16)
+    try:
+        frames = skill_frames(cheetah, actor, [0, 3], steps=20, n_frames=3, height=24, width=32)
+    except Exception as err:  # no EGL on this machine
+        pytest.skip(f"no off-screen renderer: {err}")
+    assert frames.shape == (2, 3, 24, 32, 3) and frames.dtype == np.uint8
+    assert frames.std() > 1  # an image, not a blank
+    assert not np.array_equal(frames[0, 0], frames[0, 2])  # the cheetah moved between the frames

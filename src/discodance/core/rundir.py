@@ -31,6 +31,7 @@ TABLES = (METRICS, COVERAGE, EVENTS)
 TENSORBOARD = "tb"                # tb/seed_<i>/: TensorBoard events
 SKILLS_FIGURE = "skills.png"
 COVERAGE_FIGURE = "coverage.png"
+FRAMES_FIGURE = "frames.png"       # DMC: rendered frames of each skill
 LOCK = ".lock"                    # held by the process training the run
 SWEEP = "sweep.json"              # a sweep directory's record of its runs
 

@@ -32,6 +32,10 @@ import re
 
 import numpy as np
 
+# Off-screen rendering (eval/frames.py) through EGL unless the user chose a backend: MuJoCo and
+# dm_control fix theirs when first imported, and would otherwise look for a display.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 EPISODE_LENGTH = 1000
 DOMAINS = {"cheetah": 1, "quadruped": 4}  # physics substeps per env step (control 0.01 s / 0.02 s)
 TASKS = ("cheetah_run", "cheetah_run_backward", "cheetah_flip", "cheetah_flip_backward",
@@ -64,8 +68,6 @@ def task_reward(task: str, physics) -> float:
 
 
 def _physics_and_task(domain: str):
-    # off-screen rendering, if any, through EGL: dm_control would otherwise look for a display
-    os.environ.setdefault("MUJOCO_GL", "egl")
     from dm_control.suite import cheetah, common, quadruped
     if domain == "cheetah":
         xml = cheetah.get_model_and_assets()[0]

@@ -89,6 +89,18 @@ def projected_skills_figure(positions, active, titles, path: Path, suptitle: str
     return _save(fig, path, suptitle, dpi=110)
 
 
+def frames_figure(frames, labels, path: Path, suptitle: str = "") -> Path:
+    """A strip of frames per skill, one row each: frames (K, F, H, W, 3), labels (K,)."""
+    k, f = frames.shape[:2]
+    fig, axes = plt.subplots(k, 1, figsize=(1.3 * f, 1.05 * k + 0.4), squeeze=False)
+    for ax, strip, label in zip(axes[:, 0], frames, labels):
+        ax.imshow(np.concatenate(list(strip), axis=1))
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_ylabel(label, fontsize=7, rotation=0, ha="right", va="center")
+    return _save(fig, path, suptitle, dpi=110)
+
+
 def skills_figure(env, positions, active, guides, titles, path: Path, suptitle: str = "", **tree) -> Path:
     """One panel per seed: positions (S, K, E, T+1, 2), active (S, K), guides (S,);
     ``tree`` passes ``start`` and ``node_ends`` for a skill tree (see ``draw_skills``)."""

@@ -371,7 +371,7 @@ def write_figures(run: Run, rollouts: dict, out: Path) -> list[Path]:
         titles = [f"seed {s}: {int(a.sum())} skills" for s, a in zip(run.seeds, rollouts["active"])]
         return [plots.projected_skills_figure(rollouts["positions"], rollouts["active"], titles,
                                               out / rundir.SKILLS_FIGURE, suptitle=f"{run.cfg.method} on {run.cfg.env} "
-                                              f"after {steps:,} env steps")]
+                                              f"after {steps:,} env steps")] + frames_figures(run, out)
     titles = [f"seed {s}: {c:.1f}% coverage, {int(a.sum())} skills"
               for s, c, a in zip(run.seeds, rollouts["coverage"], rollouts["active"])]
     what, hints = methods.get(run.cfg.method).figure_hints(run.cfg)
@@ -381,6 +381,29 @@ def write_figures(run: Run, rollouts: dict, out: Path) -> list[Path]:
     curve = plots.coverage_curve(rundir.read_table(run.dir / rundir.COVERAGE), out / rundir.COVERAGE_FIGURE,
                                  label=run.cfg.method)
     return written + ([curve] if curve else [])
+
+
+def frames_figures(run: Run, out: Path, most: int = 10) -> list[Path]:
+    """``frames.png``: a strip of rendered frames for each of up to ``most`` skills of the first
+    seed, from the run's checkpoint (a simulator the renderer can film, discrete skills); none
+    where there is no checkpoint, no renderer (no EGL) or no such skills."""
+    from discodance.eval import plots
+    from discodance.eval.frames import skill_frames
+
+    if not (hasattr(run.env, "sim") and ckpt.find(run.dir) and methods.get(run.cfg.method).discrete
+            and run.cfg.method != "upside"):  # (UPSIDE's nodes run through their ancestors: not one policy)
+        return []
+    state, _ = load_state(run)
+    actor = jax.tree.map(lambda x: x[0], state.agent.actor)
+    skills = np.flatnonzero(np.asarray(state.skills.active[0]))[:most]
+    try:
+        frames = skill_frames(run.env.sim, actor, skills, run.env.episode_length)
+    except Exception as err:  # no GL context here: the figure is a nicety, the run's result is kept
+        print(f"no frames figure: the renderer could not start ({type(err).__name__}: {err})", file=sys.stderr)
+        return []
+    return [plots.frames_figure(frames, [f"skill {k}" for k in skills], out / rundir.FRAMES_FIGURE,
+                                suptitle=f"{run.cfg.method} on {run.cfg.env}, seed {run.seeds[0]}: each skill's "
+                                         f"policy mean from a reset")]
 
 
 def _next_multiple(value: int, every: int) -> int:
