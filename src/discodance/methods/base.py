@@ -39,6 +39,7 @@ class Method:
     Settings = None         # its own settings dataclass, or None
     replay_columns: tuple[str, ...] = ()  # per-transition columns its objective reads (Batch.extra)
     zero_allowed: tuple[str, ...] = ()    # its own int settings for which 0 is a value (else at least 1)
+    one_policy_per_skill = True           # a skill is the shared policy at its slot (UPSIDE's runs its ancestors first)
 
     @property
     def discrete(self) -> bool:

@@ -325,6 +325,7 @@ class UpsideMethod(Method):
     objective_type = Upside
     Settings = Settings
     replay_columns = (DIFFUSING,)
+    one_policy_per_skill = False
 
     def preset(self, level):
         # a tree of up to 100 nodes (the skills setting is unused); T = H = 50 on Ant, 125 on DMC (App. D.3)

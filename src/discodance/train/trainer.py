@@ -390,8 +390,8 @@ def frames_figures(run: Run, out: Path, most: int = 10) -> list[Path]:
     from discodance.eval import plots
     from discodance.eval.frames import skill_frames
 
-    if not (hasattr(run.env, "sim") and ckpt.find(run.dir) and methods.get(run.cfg.method).discrete
-            and run.cfg.method != "upside"):  # (UPSIDE's nodes run through their ancestors: not one policy)
+    method = methods.get(run.cfg.method)
+    if not (hasattr(run.env, "sim") and ckpt.find(run.dir) and method.discrete and method.one_policy_per_skill):
         return []
     state, _ = load_state(run)
     actor = jax.tree.map(lambda x: x[0], state.agent.actor)
