@@ -48,6 +48,14 @@ class Config:
     """Per-axis action bound r; 0 takes the environment's (0.95, or 1.0 for Bottleneck)."""
     ant_gear: float = 0.0
     """The Ant mazes' actuator gear; 0 takes the maze's (30 on ant/u, 10 on ant/pi and ant/empty)."""
+    env_kwargs: str = ""
+    """gym/<id>: keyword arguments of gymnasium.make as a JSON object, e.g. '{"ctrl_cost_weight": 0.1}'."""
+    position: str = ""
+    """gym/<id>: the observation indices the discriminator sees and coverage counts, e.g. 0,1; empty: the
+    whole observation (no coverage)."""
+    coverage_range: str = ""
+    """gym/<id> with a 2-D position: xmin,xmax,ymin,ymax of coverage's 10 x 10 buckets; empty: the
+    position's observation bounds where finite, else the range each evaluation observes."""
 
     # --- soft actor-critic ---------------------------------------------------------------
     hidden_dim: int = 128

@@ -5,7 +5,8 @@ reward the caller supplies (``train/update.py`` composes it, paper Eq. 4):
 
 1. the actor at s, kept with its backward pass for step 3; ``reward_fn`` gets this policy
    (DISCO-DANCE's guide term compares it with the guide's) and returns each transition's reward
-2. critic: y = r + gamma (min Q_target(s', a') - beta log pi(a'|s')), twin MSE
+2. critic: y = r + gamma (min Q_target(s', a') - beta log pi(a'|s')), twin MSE (y = r where s'
+   is terminal, for environments that terminate)
 3. actor: beta log pi(a~|s) - min Q(s, a~) with the freshly updated critic
 4. target critic: Polyak averaging with tau
 
@@ -21,7 +22,7 @@ import jax.numpy as jnp
 import optax
 
 from discodance.agents import networks as nets
-from discodance.core.types import Batch
+from discodance.core.types import TERMINAL, Batch
 
 _LOG_2PI = jnp.log(2.0 * jnp.pi)
 
@@ -97,7 +98,8 @@ def update(agent: AgentState, batch: Batch, reward_fn, key, settings: SacSetting
     mu2, log_std2 = nets.actor_apply(agent.actor, s2, z)
     a2, log_pi2 = sample_action(mu2, log_std2, k_next, r)
     q_next = nets.critic_apply(agent.target_critic, s2, a2, z).min(-1)
-    target = reward + settings.discount * (q_next - settings.entropy_coef * log_pi2)
+    continuing = 1.0 - batch.extra.get(TERMINAL, 0.0)  # a terminal state's value is not bootstrapped
+    target = reward + settings.discount * continuing * (q_next - settings.entropy_coef * log_pi2)
 
     def critic_loss(p):
         q = nets.critic_apply(p, s, a, z)

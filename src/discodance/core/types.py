@@ -43,6 +43,8 @@ class Env(Protocol):
     action_range: float
     episode_length: int
     pure_jax: bool  # False: stepped on the host (envs/host.py)
+    # (a host-stepped environment may also say ``can_terminate``: its states carry ``terminal`` and
+    # ``ended``, and the training loop stores terminal transitions as such and nothing after them)
     extent: tuple[tuple[float, float], tuple[float, float]]
 
     def reset(self, key: jax.Array) -> EnvState: ...
@@ -56,6 +58,20 @@ class Env(Protocol):
     def coverage_buckets(self, bins: int):
         """(bins, bins) bool indexed [ix, iy]: which buckets of ``extent`` coverage counts."""
         ...
+
+
+def step_or_hold(env, state, action, move):
+    """``env.step(state, action)`` where ``move`` holds, else ``state`` unchanged. A host-stepped
+    environment is told which rows to hold (a Gymnasium environment cannot step and go back)."""
+    if env.pure_jax:
+        moved = env.step(state, action)
+        return jax.tree.map(lambda n, o: jax.numpy.where(move, n, o), moved, state)
+    return env.step(state, action, move)
+
+
+# The replay column of environments that can terminate (``can_terminate``): the transition ends
+# its episode in a terminal state, whose value the critic does not bootstrap.
+TERMINAL = "terminal"
 
 
 class Batch(NamedTuple):

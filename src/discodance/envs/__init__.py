@@ -4,7 +4,9 @@ Names: ``maze/empty``, ``maze/y``, ``maze/w``, ``maze/s``, ``maze/bottleneck`` (
 2D mazes) or ``maze/<path to a map file>`` (a maze you drew; see docs/environments.md), in pure
 JAX; ``numpy-maze/<the same>``: the same mazes stepped on the host in NumPy (``envs/host.py``);
 ``ant/empty``, ``ant/u``, ``ant/pi``: the paper's Ant mazes in MuJoCo, on the host (``envs/ant.py``);
-``dmc/<task>``: DeepMind Control's cheetah and quadruped for URLB's eight tasks (``envs/dmc.py``).
+``dmc/<task>``: DeepMind Control's cheetah and quadruped for URLB's eight tasks (``envs/dmc.py``);
+``gym/<id>``: any Gymnasium environment with a Box action space (``envs/gym.py``; from Python,
+``from_gymnasium``).
 """
 
 from __future__ import annotations
@@ -18,7 +20,15 @@ from discodance.envs.layouts import PAPER_MAZES, MazeLayout, load_maze_file, pap
 from discodance.envs.maze2d import Maze2D
 from discodance.core.errors import ConfigError
 
-__all__ = ["Env", "EnvState", "Maze2D", "MazeLayout", "make", "known_envs", "maze_level"]
+__all__ = ["Env", "EnvState", "Maze2D", "MazeLayout", "make", "known_envs", "maze_level", "from_gymnasium"]
+
+
+def from_gymnasium(env_or_id, position=None, coverage_range=None, episode_length=None, env_kwargs=None):
+    """A Gymnasium environment (an id, a function making one, or one with a spec) as a discodance
+    environment; see ``envs/gym.py`` and docs/environments.md, "Your own environment"."""
+    from discodance.envs import gym
+    return gym.from_gymnasium(env_or_id, position=position, coverage_range=coverage_range,
+                              episode_length=episode_length, env_kwargs=env_kwargs)
 
 
 FAMILIES = ("maze", "numpy-maze")
@@ -31,14 +41,27 @@ def known_envs() -> list[str]:
 
 
 def make(name: str, episode_length: int | None = None, action_range: float | None = None,
-         ant_gear: float | None = None) -> Env:
+         ant_gear: float | None = None, env_kwargs: str = "", position: str = "", coverage_range: str = "") -> Env:
     """Build an environment by name; ``episode_length`` and ``action_range`` override its
-    defaults (the Ant mazes' actions are in [-1, 1], scaled by ``ant_gear``)."""
+    defaults (the Ant mazes' actions are in [-1, 1], scaled by ``ant_gear``). A ``gym/<id>``
+    takes ``env_kwargs`` (JSON), ``position`` (observation indices, "0,1") and
+    ``coverage_range`` ("xmin,xmax,ymin,ymax") as their command-line texts."""
     if episode_length is not None and episode_length < 1:
         raise ConfigError(f"episode_length must be a positive number of steps, got {episode_length}")
     if action_range is not None and not action_range > 0:
         raise ConfigError(f"action_range must be positive, got {action_range}")
     family, _, rest = name.partition("/")
+    if family == "gym" and rest:
+        if action_range not in (None, 1.0):
+            raise ConfigError(f"{name}'s actions are rescaled from [-1, 1] to its action space's bounds: "
+                              f"leave action_range at 0")
+        from discodance.envs import gym
+        return gym.from_gymnasium(rest, position=gym.parse_position(position),
+                                  coverage_range=gym.parse_range(coverage_range), episode_length=episode_length,
+                                  env_kwargs=gym.parse_kwargs(env_kwargs))
+    if env_kwargs or position or coverage_range:
+        raise ConfigError(f"env_kwargs, position and coverage_range are settings of gym/<id> environments; "
+                          f"{name} has its own: leave them empty")
     if family == "dmc" and rest in DMC_TASKS:
         from discodance.envs.dmc import DmcSim
         from discodance.envs.host import HostEnv
@@ -67,9 +90,10 @@ def make(name: str, episode_length: int | None = None, action_range: float | Non
 
 def maze_level(name: str) -> str:
     """The paper's setting group of an environment name: 'easy' (5x5 mazes), 'hard'
-    (Bottleneck), 'custom' (a user map) or 'ant' (the Ant mazes)."""
+    (Bottleneck), 'custom' (a user map), 'ant' (the Ant mazes), 'dmc', or 'gym' (any
+    Gymnasium environment: no paper setting, discodance's own)."""
     family, _, maze = name.partition("/")
-    if family in ("ant", "dmc"):
+    if family in ("ant", "dmc", "gym"):
         return family
     if maze == "bottleneck":
         return "hard"
@@ -80,4 +104,4 @@ def _unknown(name: str) -> ConfigError:
     close = difflib.get_close_matches(name, known_envs(), n=3)
     hint = f" Did you mean {' or '.join(close)}?" if close else ""
     return ConfigError(f"unknown environment {name!r}.{hint} Known: {', '.join(known_envs())}, "
-                       f"or maze/<path to a map file>.")
+                       f"maze/<path to a map file>, or gym/<a Gymnasium id>.")

@@ -5,7 +5,8 @@ A simulator implements ``HostSimulator``: functional and batched, its whole stat
 vector per environment. ``HostEnv`` wraps it: its ``reset`` and ``step`` call the simulator
 through ``jax.pure_callback``, so the training chunk, the guide search and the evaluation
 stay one compiled program each, and every vmapped seed and rollout reaches the simulator as
-one batch per step. The simulator's state travels in the environment state (as the bits of
+one batch per step; rows that ``step`` is told to hold are not stepped. A simulator that can
+end an episode early (``can_terminate``) reports it per state (``flags``). The simulator's state travels in the environment state (as the bits of
 its float64 values), so rollouts from fresh resets, bit-exact resumes and every method's loop
 work unchanged. Randomness comes from JAX: each call gets one uint32 seed per environment,
 drawn from the environment state's key.
@@ -60,7 +61,9 @@ class HostState(NamedTuple):
     done: jax.Array
     t: jax.Array
     key: jax.Array
-    sim: jax.Array  # (2 state_dim,) uint32: the float64 state's bits (JAX runs in float32)
+    sim: jax.Array       # (2 state_dim,) uint32: the float64 state's bits (JAX runs in float32)
+    terminal: jax.Array  # () bool: the episode terminated (a simulator that can, e.g. Gymnasium's)
+    ended: jax.Array     # () bool: terminated or truncated before the episode length; later steps hold
 
 
 def _pack(states: np.ndarray) -> np.ndarray:
@@ -84,8 +87,10 @@ class HostEnv:
         for attr in ("layout", "walls"):  # what the figures draw, where the simulator has it
             if hasattr(sim, attr):
                 setattr(self, attr, getattr(sim, attr))
+        self.can_terminate = bool(getattr(sim, "can_terminate", False))
         self._out = (jax.ShapeDtypeStruct((2 * sim.state_dim,), jnp.uint32),
-                     jax.ShapeDtypeStruct((sim.obs_dim,), jnp.float32))
+                     jax.ShapeDtypeStruct((sim.obs_dim,), jnp.float32),
+                     jax.ShapeDtypeStruct((2,), jnp.bool_))
 
     def position(self, obs):
         return self.sim.position(obs)
@@ -96,30 +101,38 @@ class HostEnv:
         states = self.sim.reset(np.asarray(seeds, np.uint32).reshape(-1))
         return self._host_out(states, lead)
 
-    def _host_step(self, bits, actions, seeds):
+    def _host_step(self, bits, actions, seeds, move):
         lead = seeds.shape
-        states = _unpack(np.asarray(bits).reshape(-1, 2 * self.sim.state_dim))
-        states = self.sim.step(states, np.asarray(actions, np.float32).reshape(-1, self.action_dim),
-                               np.asarray(seeds, np.uint32).reshape(-1))
+        states = _unpack(np.asarray(bits).reshape(-1, 2 * self.sim.state_dim)).copy()
+        move = np.asarray(move, bool).reshape(-1)
+        if move.any():
+            actions = np.asarray(actions, np.float32).reshape(-1, self.action_dim)
+            states[move] = self.sim.step(states[move], actions[move], np.asarray(seeds, np.uint32).reshape(-1)[move])
         return self._host_out(states, lead)
 
     def _host_out(self, states, lead):
         obs = np.asarray(self.sim.observe(states), np.float32)
-        return _pack(states).reshape(lead + (-1,)), obs.reshape(lead + (self.obs_dim,))
+        flags = self.sim.flags(states) if self.can_terminate else np.zeros((len(states), 2), bool)
+        return (_pack(states).reshape(lead + (-1,)), obs.reshape(lead + (self.obs_dim,)),
+                np.asarray(flags, bool).reshape(lead + (2,)))
 
     # the JAX side
     def reset(self, key) -> HostState:
         key, k = jax.random.split(key)
         seed = jax.random.bits(k, (), jnp.uint32)
-        sim, obs = jax.pure_callback(self._host_reset, self._out, seed, vmap_method="broadcast_all")
+        sim, obs, flags = jax.pure_callback(self._host_reset, self._out, seed, vmap_method="broadcast_all")
         zero = jnp.zeros((), jnp.float32)
-        return HostState(obs=obs, reward=zero, done=jnp.asarray(False), t=jnp.zeros((), jnp.int32), key=key, sim=sim)
+        return HostState(obs=obs, reward=zero, done=jnp.asarray(False), t=jnp.zeros((), jnp.int32), key=key, sim=sim,
+                         terminal=flags[0], ended=flags[1])
 
-    def step(self, state: HostState, action) -> HostState:
+    def step(self, state: HostState, action, move=True) -> HostState:
+        """One step; with ``move`` false the state holds (the simulator is not stepped)."""
         key, k = jax.random.split(state.key)
         seed = jax.random.bits(k, (), jnp.uint32)
-        sim, obs = jax.pure_callback(self._host_step, self._out, state.sim, action, seed,
-                                     vmap_method="broadcast_all")
-        t = state.t + 1
+        move = jnp.asarray(move, bool)
+        sim, obs, flags = jax.pure_callback(self._host_step, self._out, state.sim, action, seed, move,
+                                            vmap_method="broadcast_all")
+        t = state.t + move.astype(jnp.int32)
+        key = jnp.where(move, key, state.key)
         return HostState(obs=obs, reward=jnp.zeros((), jnp.float32), done=t >= self.episode_length, t=t, key=key,
-                         sim=sim)
+                         sim=sim, terminal=flags[0], ended=flags[1])

@@ -34,13 +34,26 @@ def densify(positions: np.ndarray, points_per_segment: int = POINTS_PER_SEGMENT)
     return (start + t * (end - start)).reshape(-1, 2)
 
 
-def visited_buckets(env, positions, bins: int = BINS) -> np.ndarray:
-    """Boolean (bins, bins) indexed [ix, iy]: buckets any densified point falls in.
+def observed_extent(positions) -> tuple[tuple[float, float], tuple[float, float]]:
+    """((xmin, xmax), (ymin, ymax)) of trajectories (..., T, 2), or of a list of such arrays: the
+    range coverage counts over where an environment states none (a Gymnasium environment's
+    unbounded position). An axis without spread is widened by 1e-6 on each side."""
+    pts = np.concatenate([np.asarray(p, np.float64).reshape(-1, 2) for p in
+                          (positions if isinstance(positions, (list, tuple)) else [positions])])
+    lo, hi = pts.min(0), pts.max(0)
+    flat = hi - lo < 1e-12
+    lo, hi = np.where(flat, lo - 1e-6, lo), np.where(flat, hi + 1e-6, hi)
+    return (float(lo[0]), float(hi[0])), (float(lo[1]), float(hi[1]))
+
+
+def visited_buckets(env, positions, bins: int = BINS, extent=None) -> np.ndarray:
+    """Boolean (bins, bins) indexed [ix, iy]: buckets any densified point falls in, over
+    ``extent`` (default: the environment's).
 
     Buckets are half-open [lo, lo + width), except that the last row and column also
     hold their outer edge, so points lying on the outer wall count.
     """
-    (xmin, xmax), (ymin, ymax) = env.extent
+    (xmin, xmax), (ymin, ymax) = extent or env.extent
     pts = densify(positions)
     fx = (pts[:, 0] - xmin) / (xmax - xmin) * bins
     fy = (pts[:, 1] - ymin) / (ymax - ymin) * bins
@@ -52,10 +65,10 @@ def visited_buckets(env, positions, bins: int = BINS) -> np.ndarray:
     return out
 
 
-def coverage_counts(env, positions, bins: int = BINS) -> tuple[int, int]:
+def coverage_counts(env, positions, bins: int = BINS, extent=None) -> tuple[int, int]:
     """(visited reachable buckets, reachable buckets) for trajectories (..., T, 2)."""
     reach = reachable_buckets(env, bins)
-    visited = visited_buckets(env, positions, bins) & reach
+    visited = visited_buckets(env, positions, bins, extent) & reach
     return int(visited.sum()), int(reach.sum())
 
 

@@ -15,7 +15,7 @@ import dataclasses
 from discodance.core.errors import ConfigError
 
 # Fixed skill counts of the discrete baselines (Appendix D.3): 50 easy/normal, 70 hard.
-FIXED_SKILLS = {"easy": 50, "hard": 70, "custom": 50, "ant": 100, "dmc": 100}
+FIXED_SKILLS = {"easy": 50, "hard": 70, "custom": 50, "ant": 100, "dmc": 100, "gym": 50}
 
 
 def require(ok: bool, message: str) -> None:

@@ -25,6 +25,7 @@ import jax
 import jax.numpy as jnp
 
 from discodance.agents.sac import act
+from discodance.core.types import step_or_hold
 from discodance.methods.base import Method, require
 from discodance.objectives.upside import DIFFUSING, Upside
 from discodance.skills import skillset as sk
@@ -195,8 +196,7 @@ class UpsideLoop:
         actor = jax.tree.map(lambda q: q[jnp.maximum(ancestor, 0)], state.method_state.actors)
 
         def step(es, k):
-            moved = env.step(es, act(actor, es.obs, jnp.maximum(ancestor, 0), k, r, deterministic))
-            es = jax.tree.map(lambda n, o: jnp.where(ancestor >= 0, n, o), moved, es)
+            es = step_or_hold(env, es, act(actor, es.obs, jnp.maximum(ancestor, 0), k, r, deterministic), ancestor >= 0)
             return es, env.position(es.obs)
 
         return jax.lax.scan(step, env_state, jax.random.split(key, self.directed))
@@ -206,6 +206,10 @@ class UpsideLoop:
         node's start and the number of ancestors (a loop as long as the path)."""
         path, n = path_to_node(state.method_state, node, self.max_depth)
         keys = jax.random.split(key, self.max_depth)
+        if not self.p.env.pure_jax:  # every depth, absent ancestors held: no host simulator steps and goes back
+            env_state, _ = jax.lax.scan(lambda es, xs: (self._ancestor_part(state, xs[0], es, xs[1])[0], None),
+                                        env_state, (path, keys))
+            return env_state, n
         env_state = jax.lax.fori_loop(
             0, n, lambda i, es: self._ancestor_part(state, path[i], es, keys[i])[0], env_state)
         return env_state, n

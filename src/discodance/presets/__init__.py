@@ -14,7 +14,8 @@ from discodance.core.errors import ConfigError
 from discodance.envs import maze_level
 
 # Pretraining budget per environment group (Appendix D.3): 2M frames easy/normal and DMC, 5M hard and Ant.
-BUDGET = {"easy": 2_000_000, "hard": 5_000_000, "custom": 2_000_000, "ant": 5_000_000, "dmc": 2_000_000}
+BUDGET = {"easy": 2_000_000, "hard": 5_000_000, "custom": 2_000_000, "ant": 5_000_000, "dmc": 2_000_000,
+          "gym": 1_000_000}
 # The SAC settings per group (Appendix D.3): the 2D mazes'; the Ant mazes' (width 1,024, batch 512, a 1M
 # replay, entropy coefficient 0.6 as the paper gives for DISCO-DANCE there; the baselines share the
 # agent's settings); DMC's (width 1,024, batch 1,024, a 1M replay, entropy coefficient 0.2).
@@ -24,7 +25,10 @@ AGENT = {"2d": {"hidden_dim": 128, "batch_size": 64, "entropy_coef": 0.2, "lr": 
          "dmc": {"hidden_dim": 1024, "batch_size": 1024, "entropy_coef": 0.2, "lr": 3e-4, "discount": 0.99,
                  "replay_size": 1_000_000,
                  # no coverage to follow: one evaluation at the end (its rollouts, for the figure)
-                 "eval_every": 2_000_000, "eval_episodes": 1}}
+                 "eval_every": 2_000_000, "eval_episodes": 1},
+         # any Gymnasium environment (not in the paper): a mid-sized SAC, as common for MuJoCo tasks
+         "gym": {"hidden_dim": 256, "batch_size": 256, "entropy_coef": 0.2, "lr": 3e-4, "discount": 0.99,
+                 "replay_size": 1_000_000}}
 
 
 def paper_preset(method: str, env: str) -> dict:

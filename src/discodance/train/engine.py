@@ -26,6 +26,7 @@ import jax.numpy as jnp
 from discodance import methods
 from discodance.agents import sac
 from discodance.core.errors import ConfigError
+from discodance.core.types import TERMINAL
 from discodance.objectives import guide as gd
 from discodance.skills import skillset as sk
 from discodance.skills.guide_selection import select_guide
@@ -72,7 +73,9 @@ class Pieces:
                       if cfg.guide else None)
         self.sac = sac.SacSettings(lr=cfg.lr, discount=cfg.discount, tau=cfg.tau, entropy_coef=cfg.entropy_coef,
                                    action_range=self.r)
-        self.extra = tuple(method.replay_columns)
+        # an environment that can end episodes early marks terminal transitions in the replay
+        self.terminates = bool(getattr(env, "can_terminate", False))
+        self.extra = tuple(method.replay_columns) + ((TERMINAL,) if self.terminates else ())
 
     # ------------------------------------------------------------------ state
     def init_state(self, key) -> TrainState:
@@ -131,9 +134,13 @@ class Pieces:
                 a = sac.act(agent.actor, obs, z, k_act, self.r)
                 if directed is not None:
                     a = jnp.where(t >= directed, random, a)
-            env_state = env.step(env_state, a)
-            extra = None if directed is None else {self.extra[0]: t >= directed}
-            return env_state, rb.insert(replay, obs, a, env_state.obs, z, keep=live, extra=extra)
+            before, env_state = env_state, env.step(env_state, a)
+            extra = {} if directed is None else {self.extra[0]: t >= directed}
+            keep = live
+            if self.terminates:  # the terminal transition is kept, the held steps after it are not
+                keep = live & ~before.ended
+                extra[TERMINAL] = env_state.terminal
+            return env_state, rb.insert(replay, obs, a, env_state.obs, z, keep=keep, extra=extra or None)
 
         def block(carry, xs):
             """``update_every`` environment steps, then one update."""
@@ -344,6 +351,16 @@ class Engine(NamedTuple):
     episodes_per_chunk: int
 
 
+def evaluation(over_seeds, loop, env) -> Callable:
+    """The evaluation under every protocol: one compiled program, or one per protocol run in
+    turn for a host-stepped environment (a Gymnasium environment must see one batch of
+    rollouts at a time, and XLA may interleave two independent ones)."""
+    if env.pure_jax:
+        return over_seeds(lambda s, k: {name: loop.evaluate(s, k, mean) for name, mean in ACTIONS.items()})
+    each = {name: over_seeds(lambda s, k, mean=mean: loop.evaluate(s, k, mean)) for name, mean in ACTIONS.items()}
+    return lambda s, k: {name: fn(s, k) for name, fn in each.items()}
+
+
 def make_engine(cfg, env) -> Engine:
     """The training program of ``cfg`` on ``env``: the method's loop (its own, or the skill
     set's), its chunks and evaluation, compiled over the seeds."""
@@ -394,6 +411,6 @@ def make_engine(cfg, env) -> Engine:
         chunk=over_seeds(lambda s: episodes(s, episodes_per_chunk, random_actions=False, learn=True), donate=True),
         needs_growth=over_seeds(loop.needs_growth),
         grow=over_seeds(loop.grow, donate=True),
-        evaluate=over_seeds(lambda s, k: {name: loop.evaluate(s, k, mean) for name, mean in ACTIONS.items()}),
+        evaluate=evaluation(over_seeds, loop, env),
         learn=lambda s, k: pieces.learn(s, s.agent, s.objective, s.replay, k),
         pieces=pieces, loop=loop, warmup_episodes=warmup_episodes, episodes_per_chunk=episodes_per_chunk)

@@ -26,7 +26,7 @@ from discodance.config import Config
 from discodance.core import rundir
 from discodance.core.errors import CheckpointError, ConfigError, TrainingDiverged
 from discodance.core.rundir import CONFIG, EVAL, ROLLOUTS
-from discodance.eval.coverage import BINS, coverage_counts
+from discodance.eval.coverage import BINS, coverage_counts, observed_extent
 from discodance.train import checkpoint as ckpt
 from discodance.train import memory
 from discodance.train.engine import Engine, make_engine
@@ -60,7 +60,8 @@ class Run:
 
 def make_env(cfg: Config):
     return envs.make(cfg.env, episode_length=cfg.episode_length or None, action_range=cfg.action_range or None,
-                     ant_gear=cfg.ant_gear or None)
+                     ant_gear=cfg.ant_gear or None, env_kwargs=cfg.env_kwargs, position=cfg.position,
+                     coverage_range=cfg.coverage_range)
 
 
 def build_engine(cfg: Config, env) -> Engine:
@@ -142,16 +143,20 @@ def evaluate(run: Run, state, chunk: int) -> dict:
     evaluated = run.engine.evaluate(state, run.keys(_EVAL, chunk))
     active = np.asarray(state.skills.active)
     measured = run.env.coverage_buckets(BINS) is not None  # (DMC has no coverage: NaN)
+    evaluated = {name: np.asarray(positions) for name, positions in evaluated.items()}
+    extent = run.env.extent
+    if measured and extent is None:  # no stated range: the one this evaluation observed, for every protocol
+        extent = observed_extent([p[i][active[i]] for p in evaluated.values() for i in range(len(run.seeds))])
     protocols = {}
     for name, positions in evaluated.items():
-        positions = np.asarray(positions)
-        counts = [coverage_counts(run.env, positions[i][active[i]]) if measured else (0, 0)
+        counts = [coverage_counts(run.env, positions[i][active[i]], extent=extent) if measured else (0, 0)
                   for i in range(len(run.seeds))]
         visited, reachable = np.array([c[0] for c in counts]), counts[0][1]
         cov = 100.0 * visited / reachable if measured else np.full(len(run.seeds), np.nan)
         protocols[name] = {"coverage": cov, "buckets": visited, "positions": positions}
     own = protocols[actions_of(run.cfg)]
     return {"coverage": own["coverage"], "buckets": own["buckets"], "reachable": reachable,
+            "extent": extent if measured else None,
             "positions": own["positions"], "active": active,
             "protocols": {name: {k: v for k, v in p.items() if k != "positions"} for name, p in protocols.items()}}
 
@@ -307,6 +312,7 @@ def write_eval(run: Run, state, result: dict, out: Path | None = None) -> dict:
         "env": run.cfg.env, "method": run.cfg.method,
         "seeds": run.seeds, "env_steps": [int(s) for s in np.asarray(state.env_steps)],
         "coverage": own["coverage"], "buckets": own["buckets"], "reachable_buckets": int(result["reachable"]),
+        "coverage_range": coverage_range(run, result.get("extent")),
         "mean": own["mean"], "std": own["std"],
         "n_skills": [int(n) for n in np.asarray(result["active"]).sum(-1)],
         "eval_episodes": run.cfg.eval_episodes, "deterministic": run.cfg.eval_deterministic,
@@ -315,6 +321,15 @@ def write_eval(run: Run, state, result: dict, out: Path | None = None) -> dict:
     }
     rundir.write_json(out / EVAL, summary)  # last: a sweep takes eval.json for "done"
     return summary
+
+
+def coverage_range(run: Run, extent) -> dict | None:
+    """eval.json's record of the buckets' range: x, y and where it came from ('environment' for
+    the mazes; for a Gymnasium position 'stated', 'bounds' or 'observed', envs/gym.py)."""
+    if extent is None:
+        return None
+    source = getattr(getattr(run.env, "sim", None), "range_source", None) or "environment"
+    return {"x": [float(v) for v in extent[0]], "y": [float(v) for v in extent[1]], "source": source}
 
 
 def protocol_summary(result: dict) -> dict:
@@ -391,7 +406,8 @@ def frames_figures(run: Run, out: Path, most: int = 10) -> list[Path]:
     from discodance.eval.frames import skill_frames
 
     method = methods.get(run.cfg.method)
-    if not (hasattr(run.env, "sim") and ckpt.find(run.dir) and method.discrete and method.one_policy_per_skill):
+    if not (hasattr(getattr(run.env, "sim", None), "model") and ckpt.find(run.dir) and method.discrete
+            and method.one_policy_per_skill):  # (a MuJoCo simulator: the Ant mazes, DMC)
         return []
     state, _ = load_state(run)
     actor = jax.tree.map(lambda x: x[0], state.agent.actor)
