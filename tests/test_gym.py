@@ -159,10 +159,16 @@ def test_setting_texts_parse():
     (lambda: envs.make("gym/Pendulum-v1", coverage_range="-1,1,-1,1"), "2-D position"),
     (lambda: envs.make("gym/Pendulum-v1", env_kwargs='{"no_such_argument": 1}'), "refused env_kwargs"),
     (lambda: envs.make("maze/y", position="0,1"), "settings of gym/<id>"),
+    (lambda: envs.make("gym/no_such_module:Line-v0"), "cannot import 'no_such_module'"),
 ])
 def test_bad_environments_are_refused_with_the_way_out(make, message):
     with pytest.raises(ConfigError, match=message):
         make()
+
+
+def test_a_module_named_before_the_id_is_imported_first():
+    env = envs.make(f"gym/test_gym:{LINE}")
+    assert (env.name, env.obs_dim) == (f"gym/test_gym:{LINE}", 3)
 
 
 def test_a_missing_gymnasium_names_the_pip_command(monkeypatch):

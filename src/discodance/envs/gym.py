@@ -31,6 +31,7 @@ environment; held rows (UPSIDE's absent ancestors, ended episodes) are not stepp
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import importlib.util
 import json
 import math
@@ -344,7 +345,12 @@ def maker(env_or_id, env_kwargs: dict | None = None, episode_length: int | None 
     gym = _gymnasium()
     kwargs = dict(env_kwargs or {})
     if isinstance(env_or_id, str):
-        env_id = env_or_id
+        name, (module, _, env_id) = PREFIX + env_or_id, env_or_id.rpartition(":")
+        if module:  # "my_package.envs:MyEnv-v0": the module registers the id
+            try:
+                importlib.import_module(module)
+            except ImportError as e:
+                raise ConfigError(f"{name}: cannot import {module!r} ({e}); install it or put it on PYTHONPATH") from None
         try:
             spec = gym.spec(env_id)
         except gym.error.Error as e:
@@ -357,7 +363,7 @@ def maker(env_or_id, env_kwargs: dict | None = None, episode_length: int | None 
                               f"set: pip install 'gymnasium[mujoco]'") from None
         except TypeError as e:
             raise ConfigError(f"gym/{env_id} refused env_kwargs {kwargs}: {e}") from None
-        return (lambda: gym.make(env_id, max_episode_steps=limit, **kwargs)), PREFIX + env_id
+        return (lambda: gym.make(env_id, max_episode_steps=limit, **kwargs)), name
     if kwargs:
         raise ConfigError("env_kwargs apply to an environment made by id; pass them to your own constructor")
     if callable(env_or_id) and not isinstance(env_or_id, gym.Env):
