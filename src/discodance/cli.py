@@ -45,7 +45,8 @@ def cmd_train(args) -> int:
         return 0
     if args.list_envs:
         from discodance.envs import known_envs
-        print("\n".join(known_envs() + ["maze/<path to a map file>", "numpy-maze/<path to a map file>"]))
+        print("\n".join(known_envs() + ["maze/<path to a map file>", "numpy-maze/<path to a map file>",
+                                       "gym/<any Gymnasium id, or module:id> (docs/environments.md)"]))
         return 0
     if args.resume:
         _check_resume_flags(args)
