@@ -171,6 +171,15 @@ def test_a_module_named_before_the_id_is_imported_first():
     assert (env.name, env.obs_dim) == (f"gym/test_gym:{LINE}", 3)
 
 
+def test_the_documented_example_environment_is_a_valid_gymnasium_environment(monkeypatch):
+    from pathlib import Path
+    from gymnasium.utils.env_checker import check_env
+    monkeypatch.syspath_prepend(str(Path(__file__).parents[1] / "examples" / "gymnasium"))
+    env = envs.make("gym/own_env:PointWall-v0", position="0,1", coverage_range="-1,1,-1,1")
+    assert (env.obs_dim, env.action_dim, env.episode_length, env.extent) == (2, 2, 50, ((-1.0, 1.0), (-1.0, 1.0)))
+    check_env(gymnasium.make("PointWall-v0").unwrapped, skip_render_check=True)
+
+
 def test_a_missing_gymnasium_names_the_pip_command(monkeypatch):
     import importlib.util
     real = importlib.util.find_spec
