@@ -10,7 +10,7 @@ from discodance.presets import VARIANTS, resolve
                                               ("maze/bottleneck", 5_000_000, 70)])
 def test_budgets_and_skill_counts(env, steps, skills):
     dd = resolve(env, "disco-dance")
-    assert (dd.steps, dd.skills, dd.guide, dd.grow, dd.priority) == (steps, 30, True, True, "proportional")
+    assert (dd.steps, dd.skills, dd.guide, dd.grow, dd.priority) == (steps, 10, True, True, "proportional")
     for baseline in ("diayn", "disdain", "smm", "lsd"):
         cfg = resolve(env, baseline)
         assert (cfg.steps, cfg.skills, cfg.max_skills, cfg.guide, cfg.grow) == (steps, skills, skills, False, False)
@@ -39,3 +39,29 @@ def test_variants_apply_and_are_recorded():
         assert resolve("maze/y", f"{base}+{name}").variant == name
     with pytest.raises(ConfigError, match="Did you mean no-random-walk"):
         resolve("maze/y", "disco-dance+no-walk")
+
+
+def test_the_default_growth_rule_is_the_releases_and_the_papers_text_is_a_variant():
+    dd = resolve("maze/w", "disco-dance")
+    assert (dd.growth_compare, dd.convergence_test, dd.growth_count, dd.stall_steps, dd.skills) == \
+        ("<=", "any", "frozen", 250_000, 10)
+    paper = resolve("maze/w", "disco-dance+paper-rule")
+    assert (paper.growth_compare, paper.convergence_test, paper.growth_count, paper.stall_steps, paper.skills) == \
+        ("<", "mean", "live", 0, 30)
+    assert resolve("ant/pi", "disco-dance").skills == 30 and resolve("ant/pi", "disco-dance").growth_compare == "<="
+
+
+def test_runs_are_named_by_their_growth_rule():
+    from discodance.presets import run_label
+    default = resolve("maze/w", "disco-dance").to_dict()
+    assert run_label(default) == "disco-dance"
+    assert run_label(resolve("maze/w", "disco-dance+release-rule-10").to_dict()) == "disco-dance"
+    assert run_label(resolve("maze/w", "disco-dance+release-rule").to_dict()) == "disco-dance [release-rule]"
+    # a run made before the growth settings existed ran the paper's rule from 30 skills
+    old = {k: v for k, v in default.items() if k not in ("growth_compare", "convergence_test", "growth_count",
+                                                          "stall_steps")}
+    assert run_label({**old, "skills": 30}) == "disco-dance [paper-rule]"
+    ablation = resolve("maze/bottleneck", "disco-dance+no-guide-coef",
+                       {"growth_compare": "<", "convergence_test": "mean", "growth_count": "live", "stall_steps": 0,
+                        "skills": 30, "epsilon": 0.3}).to_dict()
+    assert run_label(ablation) == "disco-dance+no-guide-coef [paper-rule] (epsilon=0.3)"

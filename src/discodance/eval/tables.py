@@ -230,20 +230,30 @@ def _maze_name(maze: str) -> str:
     return maze.upper() if len(maze) == 1 else maze.capitalize()
 
 
+# The growth rule DISCO-DANCE's rows are also shown under: the paper's text, the default's before
+# it became the release's (docs/presets.md, "The growth rule"); each row beside the paper's number.
+OLD_RULE = " [paper-rule]"
+
+
 def table1(cells, latex: bool = False, mean_cells: dict | None = None) -> str:
     rows = {m: paper.NAMES[m] for m in paper.TABLE1_METHODS}
+    rows["disco-dance" + OLD_RULE] = paper.NAMES["disco-dance"] + " (the paper's text of the growth rule)"
     cols = {m: _maze_name(m) for m in paper.TABLE1_MAZES}
-    return render(cells, rows, cols, lambda r, c: paper.TABLE1.get(r, {}).get(c), latex, mean_cells)
+    return render(cells, rows, cols, lambda r, c: paper.TABLE1.get(r.removesuffix(OLD_RULE), {}).get(c), latex,
+                  mean_cells)
 
 
 def table2(cells, latex: bool = False, mean_cells: dict | None = None) -> str:
-    return render(cells, paper.TABLE2_ROWS, {"bottleneck": "Bottleneck"},
-                  lambda r, c: paper.TABLE2.get(r), latex, mean_cells)
+    rows = dict(paper.TABLE2_ROWS)
+    rows.update({k + OLD_RULE: v + " (the paper's growth rule)" for k, v in paper.TABLE2_ROWS.items() if k != "diayn"})
+    return render(cells, rows, {"bottleneck": "Bottleneck"},
+                  lambda r, c: paper.TABLE2.get(r.removesuffix(OLD_RULE)), latex, mean_cells)
 
 
 def _in_paper_tables(maze: str, label: str) -> bool:
-    return (maze in paper.TABLE1_MAZES and label in paper.TABLE1_METHODS) or \
-        (maze == "bottleneck" and label in paper.TABLE2_ROWS)
+    base = label.removesuffix(OLD_RULE)
+    return (maze in paper.TABLE1_MAZES and (label in paper.TABLE1_METHODS or base == "disco-dance")) or \
+        (maze == "bottleneck" and base in paper.TABLE2_ROWS)
 
 
 def others(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:

@@ -88,8 +88,19 @@ def fixed_skill_set(level: str) -> dict:
     return {"skills": n, "max_skills": n, "guide": False, "grow": False, "priority": "uniform"}
 
 
+# The growth rule (skills/skillset.py: GrowthRule) as the paper's text reads it, and as the authors'
+# release has it (docs/presets.md, "The growth rule"). The release's, from its 10 initial skills,
+# is the one that reproduces the paper's Table 1(a) on W and S (results/growth-rule-2M/): the default.
+PAPER_RULE = {"growth_compare": "<", "convergence_test": "mean", "growth_count": "live", "stall_steps": 0}
+RELEASE_RULE = {"growth_compare": "<=", "convergence_test": "any", "growth_count": "frozen", "stall_steps": 250_000}
+MAZE_LEVELS = ("easy", "hard", "custom")
+
+
 def guided_skill_set(level: str) -> dict:
-    """DISCO-DANCE's skill set: 30 skills growing to at most 100, guided, sampled by error; on
-    DMC from 10 skills, the guide found by the efficient random walk (App. B, D.3)."""
-    dmc = {"skills": 10, "efficient_walk": True} if level == "dmc" else {}
-    return {"skills": 30, "max_skills": 100, "guide": True, "grow": True, "priority": "proportional", **dmc}
+    """DISCO-DANCE's skill set: guided, sampled by error, growing to at most 100 by the release's
+    growth rule; from the release's 10 skills on the 2D mazes and DMC (there with the guide
+    found by the efficient random walk, App. B, D.3), from the paper's 30 on the Ant mazes and
+    any Gymnasium environment."""
+    own = {"skills": 10} if level in MAZE_LEVELS else {"skills": 10, "efficient_walk": True} if level == "dmc" else {}
+    return {"skills": 30, "max_skills": 100, "guide": True, "grow": True, "priority": "proportional",
+            **RELEASE_RULE, **own}

@@ -12,6 +12,7 @@ from discodance import methods
 from discodance.config import Config, build, check_keys, defaults, flatten, migrate
 from discodance.core.errors import ConfigError
 from discodance.envs import maze_level
+from discodance.methods.base import PAPER_RULE, RELEASE_RULE
 
 # Pretraining budget per environment group (Appendix D.3): 2M frames easy/normal and DMC, 5M hard and Ant.
 BUDGET = {"easy": 2_000_000, "hard": 5_000_000, "custom": 2_000_000, "ant": 5_000_000, "dmc": 2_000_000,
@@ -40,9 +41,6 @@ def paper_preset(method: str, env: str) -> dict:
     return {**preset, **flatten(methods.get(method).preset(level))}
 
 
-# The growth rule (skills/skillset.py: GrowthRule) as the paper's text reads it, and as the release has it.
-PAPER_RULE = {"growth_compare": "<", "convergence_test": "mean", "growth_count": "live", "stall_steps": 0, "skills": 30}
-RELEASE_RULE = {"growth_compare": "<=", "convergence_test": "any", "growth_count": "frozen", "stall_steps": 250_000}
 
 # The paper's ablations and variants as named presets (docs/presets.md): name -> settings.
 VARIANTS = {
@@ -60,9 +58,11 @@ VARIANTS = {
     "release": ({"discount": 0.9801, "priority": "softmax", "kl_clamp": True, "skills": 10, "episode_length": 50,
                  **RELEASE_RULE},
                 "the authors' release's settings"),
-    "release-rule": (RELEASE_RULE, "the release's growth rule, every piece of it, from the preset's skills"),
-    "release-rule-10": ({**RELEASE_RULE, "skills": 10}, "the release's growth rule from its 10 initial skills"),
-    "paper-rule": (PAPER_RULE, "the growth rule as the paper's text reads, from 30 skills"),
+    "release-rule": ({**RELEASE_RULE, "skills": 30}, "the release's growth rule, every piece of it, from the "
+                     "paper's 30 initial skills"),
+    "release-rule-10": ({**RELEASE_RULE, "skills": 10}, "the release's growth rule from its 10 initial skills (the "
+                        "2D mazes' default)"),
+    "paper-rule": ({**PAPER_RULE, "skills": 30}, "the growth rule as the paper's text reads, from 30 skills"),
     "cpu": ({"hidden_dim": 128, "batch_size": 128, "replay_size": 300_000, "steps": 300_000, "eval_every": 50_000,
              "checkpoint_every": 50_000},
             "a CPU-sized Ant or DMC run: width 128, batch 128, 300k env steps (the paper's: 1,024, 512 or "
@@ -85,8 +85,10 @@ def _preset_name(config: dict) -> str:
 def settings_changed(config: dict) -> dict:
     """The settings of a run (its config.json, of any version) that differ from its preset, the
     method and variant on its environment: e.g. {"skills": 10} for a run made with ``--set
-    skills=10``. Settings the run does not record (it predates them) count as the preset's."""
-    config = flatten(migrate(config))
+    skills=10``. Settings the run does not record (it predates them) count at the value it ran
+    with: Config's default, or ``config.BEFORE_ADDED``'s."""
+    # every setting, those the run predates at the value it ran with (Config's default or BEFORE_ADDED)
+    config = Config.from_dict(config).to_flat()
     preset = resolve(config["env"], _preset_name(config)).to_flat()
     return {key: value for key, value in config.items()
             if key in preset and key not in BOOKKEEPING + PROTOCOL and value != preset[key]}
@@ -97,11 +99,29 @@ def describe_settings(changed: dict) -> str:
     return ", ".join(f"{key}={value}" for key, value in sorted(changed.items()))
 
 
+# The growth-rule variants (docs/presets.md, "The growth rule"). A run under the default preset's
+# rule is named by its method alone, whether made with ``+release-rule-10`` or not; a run under
+# another rule carries it in brackets, e.g. ``disco-dance+no-guide-coef [paper-rule]`` (those made
+# before the default rule became the release's), so tables keep every rule's runs apart.
+RULE_VARIANTS = ("paper-rule", "release-rule", "release-rule-10")
+
+
 def run_label(config: dict) -> str:
-    """A run's name in tables and figures: ``method[+variant]``, then any settings it changed,
-    e.g. ``disco-dance (skills=10)``, so that such runs are never mixed into the preset's."""
+    """A run's name in tables and figures: ``method[+variant]``, its growth rule in brackets
+    where it is not the default's, then any settings it changed, e.g. ``disco-dance
+    (epsilon=0.3)``, so that such runs are never mixed into the preset's."""
+    variant = config.get("variant") or ""
+    if variant in RULE_VARIANTS:  # name the rule against the method's own preset
+        config = {**config, "variant": ""}
     changed = settings_changed(config)
-    return _preset_name(config) + (f" ({describe_settings(changed)})" if changed else "")
+    preset = resolve(config["env"], _preset_name(config)).to_flat()
+    rule = ""
+    for name in RULE_VARIANTS:
+        target = {k: v for k, v in VARIANTS[name][0].items() if v != preset[k]}
+        if target and target.items() <= changed.items():
+            rule, changed = f" [{name}]", {k: v for k, v in changed.items() if k not in target}
+            break
+    return _preset_name(config) + rule + (f" ({describe_settings(changed)})" if changed else "")
 
 
 def split_method(name: str) -> tuple[str, str | None]:
