@@ -233,12 +233,10 @@ def gym_run(tmp_path, method, capsys, env="gym/Pendulum-v1", extra=()):
 @pytest.mark.slow
 @pytest.mark.parametrize("method", METHODS)
 def test_every_method_trains_through_the_adapter(tmp_path, method, capsys):
+    if method == "diayn":  # on a MuJoCo environment that terminates, the whole observation: no coverage
+        summary, run = gym_run(tmp_path, method, capsys, env="gym/InvertedPendulum-v5")
+        assert summary["coverage"] == [None] and summary["env_steps"][0] >= 600
+        return
     summary, run = gym_run(tmp_path, method, capsys, extra=("--set", "position=0,1"))
     assert 0 < summary["coverage"][0] <= 100 and summary["coverage_range"]["source"] == "bounds"
     assert (run / "skills.png").exists() and (run / "checkpoint.npz").exists()
-
-
-@pytest.mark.slow
-def test_a_mujoco_environment_that_terminates_trains(tmp_path, capsys):
-    summary, run = gym_run(tmp_path, "diayn", capsys, env="gym/InvertedPendulum-v5")
-    assert summary["coverage"] == [None] and summary["env_steps"][0] >= 600

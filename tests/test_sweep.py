@@ -76,15 +76,15 @@ def test_a_sweep_refuses_a_run_folder_made_with_other_settings(tmp_path):
     spec = sweep.expand(["disco-dance"], ["maze/s"], seeds=1, steps=1000)[0]
     run = tmp_path / spec.relpath
     run.mkdir(parents=True)
-    made = resolve("maze/s", "disco-dance", {"skills": 10, "steps": 1000}).to_dict()
+    made = resolve("maze/s", "disco-dance", {"skills": 20, "steps": 1000}).to_dict()
     (run / "config.json").write_text(json.dumps(made))
     (run / "eval.json").write_text(json.dumps({"env_steps": [1000]}))
-    with pytest.raises(ConfigError, match=r"trained with skills=10, but this sweep asks for the preset's settings"):
+    with pytest.raises(ConfigError, match=r"trained with skills=20, but this sweep asks for the preset's settings"):
         sweep._prepare(spec, tmp_path)
-    same = sweep.expand(["disco-dance"], ["maze/s"], seeds=1, steps=1000, settings=["skills=10"])[0]
+    same = sweep.expand(["disco-dance"], ["maze/s"], seeds=1, steps=1000, settings=["skills=20"])[0]
     assert sweep._prepare(same, tmp_path) == "done"
-    other = sweep.expand(["disco-dance"], ["maze/s"], seeds=1, steps=1000, settings=["skills=20"])[0]
-    with pytest.raises(ConfigError, match="asks for skills=20"):
+    other = sweep.expand(["disco-dance"], ["maze/s"], seeds=1, steps=1000, settings=["skills=25"])[0]
+    with pytest.raises(ConfigError, match="asks for skills=25"):
         sweep._prepare(other, tmp_path)
     assert (run / "eval.json").exists()  # nothing cleared
 
@@ -95,9 +95,9 @@ def test_settings_changed_from_the_preset():
     # the budget, seeds and how often it evaluates or saves say nothing about what a run learns
     kept = {**preset, "steps": 123, "seed": 4, "seeds": 2, "eval_every": 7, "checkpoint_every": 9}
     assert settings_changed(kept) == {}
-    changed = resolve("maze/y", "disco-dance", {"skills": 10, "epsilon": 0.3}).to_dict()
-    assert settings_changed(changed) == {"skills": 10, "epsilon": 0.3}
-    assert run_label(changed) == "disco-dance (epsilon=0.3, skills=10)"
+    changed = resolve("maze/y", "disco-dance", {"skills": 20, "epsilon": 0.3}).to_dict()
+    assert settings_changed(changed) == {"skills": 20, "epsilon": 0.3}
+    assert run_label(changed) == "disco-dance (epsilon=0.3, skills=20)"
     # a variant's own settings are its preset; a field a run predates counts as the preset's
     walk = resolve("maze/y", "disco-dance+walk-0.5").to_dict()
     assert run_label(walk) == "disco-dance+walk-0.5"
@@ -222,7 +222,10 @@ def test_ray_backend_on_a_local_instance(tmp_path):
 def fake_run(root, env, method, variant, coverage, steps, first_seed=0, **settings):
     run = root / env.replace("/", "-") / (method + (f"+{variant}" if variant else "")) / f"seeds-{len(list(root.rglob('*')))}"
     run.mkdir(parents=True)
-    config = {"env": env, "method": method, "variant": variant, "steps": steps, **settings}
+    # a run made today records the growth rule it ran (one made before these settings ran the paper's)
+    rule = {k: v for k, v in resolve(env, method).to_flat().items()
+            if k in ("growth_compare", "convergence_test", "growth_count")}
+    config = {"env": env, "method": method, "variant": variant, "steps": steps, **rule, **settings}
     (run / "config.json").write_text(json.dumps(config))
     seeds = list(range(first_seed, first_seed + len(coverage)))
     (run / "eval.json").write_text(json.dumps({"seeds": seeds, "coverage": coverage, "env_steps": [steps] * len(coverage)}))
@@ -252,8 +255,8 @@ def test_table_cells_means_bold_and_marks(tmp_path):
 
 
 def test_table_keeps_runs_with_changed_settings_out_of_the_preset_cell(tmp_path):
-    fake_run(tmp_path, "maze/s", "disco-dance", "", [60.0, 62.0], 2_000_000, skills=30)  # the preset's value
-    fake_run(tmp_path, "maze/s", "disco-dance", "", [80.0, 90.0], 2_000_000, first_seed=5, skills=10)
+    fake_run(tmp_path, "maze/s", "disco-dance", "", [60.0, 62.0], 2_000_000, skills=10)  # the preset's value
+    fake_run(tmp_path, "maze/s", "disco-dance", "", [80.0, 90.0], 2_000_000, first_seed=5, skills=20)
     fake_run(tmp_path, "maze/s", "disco-dance", "release", [70.0], 2_000_000)
     fake_run(tmp_path, "maze/y", "diayn", "", [50.0], 2_000_000)
     fake_run(tmp_path, "maze/s", "disco-dance", "", [40.0], 2_000_000, first_seed=7, priority_floor=0.3)
@@ -263,13 +266,13 @@ def test_table_keeps_runs_with_changed_settings_out_of_the_preset_cell(tmp_path)
     cells = tables.collect(tmp_path)
     assert cells[("s", "disco-dance")].coverage == [60.0, 62.0]
     assert tables.collect(tmp_path, actions="policy-mean")[("s", "disco-dance")].coverage == [95.0]  # its column
-    assert cells[("s", "disco-dance (skills=10)")].coverage == [80.0, 90.0]
+    assert cells[("s", "disco-dance (skills=20)")].coverage == [80.0, 90.0]
     assert "**61.0 ± 1.4** [2]" in tables.table1(cells) and "85.0 ± 7.1" not in tables.table1(cells)
     md = tables.others(cells)
     rows = {line.split(" | ")[0].strip("| "): line for line in md.splitlines()[2:]}
     assert md.splitlines()[0] == "| method | S |"  # only the mazes these runs are on; ours only
-    assert set(rows) == {"disco-dance (skills=10)", "disco-dance+release", "disco-dance (priority_floor=0.3)"}
-    assert "**85.0 ± 7.1** [2]" in rows["disco-dance (skills=10)"] and "70.0 ± 0.0 [1]" in rows["disco-dance+release"]
+    assert set(rows) == {"disco-dance (skills=20)", "disco-dance+release", "disco-dance (priority_floor=0.3)"}
+    assert "**85.0 ± 7.1** [2]" in rows["disco-dance (skills=20)"] and "70.0 ± 0.0 [1]" in rows["disco-dance+release"]
     latex = tables.others(cells, latex=True)
     assert "\\begin{tabular}{lr}" in latex
     # the labels' underscores are LaTeX's subscript character: escaped, or the .tex does not compile

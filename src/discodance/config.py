@@ -215,7 +215,9 @@ def flatten(values: dict) -> dict:
 
 # Settings added after runs were made whose behaviour differs from the new default: such a run's
 # config.json lacks them and loads with the value it was made with.
-BEFORE_ADDED = {"upside.eval_horizon": "execution"}  # UPSIDE was evaluated over its whole executions
+BEFORE_ADDED = {"upside.eval_horizon": "execution",  # UPSIDE was evaluated over its whole executions
+                # the growth rule was the paper's text (these are also Config's defaults)
+                "growth_compare": "<", "convergence_test": "mean", "growth_count": "live"}
 
 
 def migrate(values: dict) -> dict:
@@ -225,7 +227,7 @@ def migrate(values: dict) -> dict:
     every run, are dropped; settings it lacks take the value it ran with (``BEFORE_ADDED``)."""
     values = flatten(values)
     method = values.get("method", Config.method)
-    out = {key: value for key, value in BEFORE_ADDED.items() if key.startswith(method + ".")}
+    out = {key: value for key, value in BEFORE_ADDED.items() if "." not in key or key.startswith(method + ".")}
     for key, value in values.items():
         if key in LEGACY:
             if LEGACY[key].startswith(method + "."):

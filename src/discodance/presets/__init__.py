@@ -85,10 +85,10 @@ def _preset_name(config: dict) -> str:
 def settings_changed(config: dict) -> dict:
     """The settings of a run (its config.json, of any version) that differ from its preset, the
     method and variant on its environment: e.g. {"skills": 10} for a run made with ``--set
-    skills=10``. Settings the run does not record (it predates them) count at the value it ran
-    with: Config's default, or ``config.BEFORE_ADDED``'s."""
-    # every setting, those the run predates at the value it ran with (Config's default or BEFORE_ADDED)
-    config = Config.from_dict(config).to_flat()
+    skills=10``. Settings the run does not record count as the preset's, except those it predates
+    whose old behaviour differs from today's preset (``config.BEFORE_ADDED``: the growth rule's
+    pieces, which were the paper's text)."""
+    config = flatten(migrate(config))
     preset = resolve(config["env"], _preset_name(config)).to_flat()
     return {key: value for key, value in config.items()
             if key in preset and key not in BOOKKEEPING + PROTOCOL and value != preset[key]}
