@@ -16,19 +16,12 @@ from pathlib import Path
 
 from discodance.core.types import Env, EnvState
 from discodance.envs.dmc import TASKS as DMC_TASKS  # (dm_control itself is imported when one is made)
+from discodance.envs.gym import from_gymnasium  # (and Gymnasium)
 from discodance.envs.layouts import PAPER_MAZES, MazeLayout, load_maze_file, paper_layout
 from discodance.envs.maze2d import Maze2D
 from discodance.core.errors import ConfigError
 
 __all__ = ["Env", "EnvState", "Maze2D", "MazeLayout", "make", "known_envs", "maze_level", "from_gymnasium"]
-
-
-def from_gymnasium(env_or_id, position=None, coverage_range=None, episode_length=None, env_kwargs=None):
-    """A Gymnasium environment (an id, a function making one, or one with a spec) as a discodance
-    environment; see ``envs/gym.py`` and docs/environments.md, "Your own environment"."""
-    from discodance.envs import gym
-    return gym.from_gymnasium(env_or_id, position=position, coverage_range=coverage_range,
-                              episode_length=episode_length, env_kwargs=env_kwargs)
 
 
 FAMILIES = ("maze", "numpy-maze")

@@ -23,8 +23,8 @@
 
 A Gymnasium environment's state lives in its Python object, so it can only be stepped forward.
 The simulator state discodance carries is a handle (which vector environment, which row, its
-generation), the episode's end flags, the last reward and the last observation; stepping a stale handle, i.e. branching from a past state,
-is refused. Each batch size (the training seeds, an evaluation's rollouts) gets its own vector
+generation), the episode's end flags, the last reward and the last observation; stepping a
+stale handle, i.e. branching from a past state, is refused. Each batch size (the training seeds, an evaluation's rollouts) gets its own vector
 environment; held rows (UPSIDE's absent ancestors, ended episodes) are not stepped.
 """
 
@@ -42,7 +42,6 @@ import numpy as np
 from discodance.core.errors import ConfigError
 
 PREFIX = "gym/"
-RANGE_SOURCES = ("stated", "bounds", "observed")
 # the handle's fields ahead of the observation in the simulator's state vector
 POOL, ROW, GENERATION, TERMINAL, ENDED, REWARD, OBS = range(7)
 
@@ -266,27 +265,26 @@ class GymSim:
         moving = out[mine, ENDED] < 0.5
         control = self._lo + (np.clip(actions, -1.0, 1.0) + 1.0) / 2.0 * (self._hi - self._lo)
         control = control.reshape((-1,) + self.action_space.shape).astype(self.action_space.dtype)
-        n, done = len(pool.generation), []
+        space, n = self.observation_space, len(pool.generation)
         if moving.all() and np.array_equal(rows, np.arange(n)):
             obs, reward, terminated, truncated, info = pool.vec.step(control)
-            for j, obs_j in enumerate(_rows(obs, n)):
-                ended = terminated[j] or truncated[j]
-                done.append((j, info["final_obs"][j] if ended else obs_j, reward[j], terminated[j], truncated[j]))
+            stepped, flat = np.arange(n), flatten_obs(space, obs, n)
+            for j in np.flatnonzero(terminated | truncated):  # SAME_STEP: ``obs`` is already the next start
+                flat[j] = flatten_obs(space, _one(info["final_obs"][j]), 1)[0]
         else:  # a subset of the rows (the rest hold): each sub-environment on its own
-            for j in np.flatnonzero(moving):
-                env = pool.vec.envs[rows[j]]
-                obs, reward, terminated, truncated, _ = env.step(control[j])
-                if terminated or truncated:
-                    env.reset()  # as SAME_STEP would, so that the vector environment can step it later
-                done.append((j, obs, reward, terminated, truncated))
-        tick = self._tick()
-        for j, obs, reward, terminated, truncated in done:
-            row = mine[j]
-            out[row, OBS:] = flatten_obs(self.observation_space, _one(obs), 1)[0]
-            out[row, REWARD] = float(reward)
-            out[row, TERMINAL] = float(bool(terminated))
-            out[row, ENDED] = float(bool(terminated or truncated))
-            out[row, GENERATION] = pool.generation[rows[j]] = tick
+            stepped = np.flatnonzero(moving)
+            results = [pool.vec.envs[rows[j]].step(control[j]) for j in stepped]
+            for j, (_, _, terminated, truncated, _) in zip(stepped, results):
+                if terminated or truncated:  # as SAME_STEP would, so that the vector environment can step it later
+                    pool.vec.envs[rows[j]].reset()
+            obs, reward, terminated, truncated, _ = zip(*results) if results else ([], [], [], [], [])
+            flat = np.array([flatten_obs(space, _one(o), 1)[0] for o in obs]).reshape(len(stepped), self.obs_dim)
+            terminated, truncated = np.asarray(terminated, bool), np.asarray(truncated, bool)
+        written = mine[stepped]
+        out[written, OBS:] = flat
+        out[written, REWARD] = np.asarray(reward, np.float64)
+        out[written, TERMINAL], out[written, ENDED] = terminated, terminated | truncated
+        out[written, GENERATION] = pool.generation[rows[stepped]] = self._tick()
 
 
 def _one(obs):
@@ -294,13 +292,6 @@ def _one(obs):
     if isinstance(obs, dict):
         return {k: _one(v) for k, v in obs.items()}
     return np.asarray(obs)[None]
-
-
-def _rows(obs, n: int):
-    """The n rows of a batched observation (a dict of batches gives dicts)."""
-    if isinstance(obs, dict):
-        return [{k: v for k, v in zip(obs, vals)} for vals in zip(*(_rows(v, n) for v in obs.values()))]
-    return list(obs)
 
 
 def as_gymnasium(sim: GymSim):
@@ -356,14 +347,17 @@ def maker(env_or_id, env_kwargs: dict | None = None, episode_length: int | None 
         except gym.error.Error as e:
             raise ConfigError(_unregistered(env_id, e)) from None
         limit = episode_length or spec.max_episode_steps
-        try:
-            gym.make(env_id, max_episode_steps=limit, **kwargs).close()
-        except (ImportError, gym.error.DependencyNotInstalled) as e:
-            raise ConfigError(f"gym/{env_id} needs a package that is not installed ({e}); for Gymnasium's MuJoCo "
-                              f"set: pip install 'gymnasium[mujoco]'") from None
-        except TypeError as e:
-            raise ConfigError(f"gym/{env_id} refused env_kwargs {kwargs}: {e}") from None
-        return (lambda: gym.make(env_id, max_episode_steps=limit, **kwargs)), name
+
+        def make_one():
+            try:
+                return gym.make(env_id, max_episode_steps=limit, **kwargs)
+            except (ImportError, gym.error.DependencyNotInstalled) as e:
+                raise ConfigError(f"{name} needs a package that is not installed ({e}); for Gymnasium's MuJoCo "
+                                  f"set: pip install 'gymnasium[mujoco]'") from None
+            except TypeError as e:
+                raise ConfigError(f"{name} refused env_kwargs {kwargs}: {e}") from None
+
+        return make_one, name
     if kwargs:
         raise ConfigError("env_kwargs apply to an environment made by id; pass them to your own constructor")
     if callable(env_or_id) and not isinstance(env_or_id, gym.Env):

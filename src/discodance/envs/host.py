@@ -6,7 +6,8 @@ vector per environment. ``HostEnv`` wraps it: its ``reset`` and ``step`` call th
 through ``jax.pure_callback``, so the training chunk, the guide search and the evaluation
 stay one compiled program each, and every vmapped seed and rollout reaches the simulator as
 one batch per step; rows that ``step`` is told to hold are not stepped. A simulator that can
-end an episode early (``can_terminate``) reports it per state (``flags``). The simulator's state travels in the environment state (as the bits of
+end an episode early (``can_terminate``) reports it per state (``flags``). The simulator's
+state travels in the environment state (as the bits of
 its float64 values), so rollouts from fresh resets, bit-exact resumes and every method's loop
 work unchanged. Randomness comes from JAX: each call gets one uint32 seed per environment,
 drawn from the environment state's key.

@@ -34,12 +34,11 @@ def densify(positions: np.ndarray, points_per_segment: int = POINTS_PER_SEGMENT)
     return (start + t * (end - start)).reshape(-1, 2)
 
 
-def observed_extent(positions) -> tuple[tuple[float, float], tuple[float, float]]:
-    """((xmin, xmax), (ymin, ymax)) of trajectories (..., T, 2), or of a list of such arrays: the
-    range coverage counts over where an environment states none (a Gymnasium environment's
-    unbounded position). An axis without spread is widened by 1e-6 on each side."""
-    pts = np.concatenate([np.asarray(p, np.float64).reshape(-1, 2) for p in
-                          (positions if isinstance(positions, (list, tuple)) else [positions])])
+def observed_extent(positions: list) -> tuple[tuple[float, float], tuple[float, float]]:
+    """((xmin, xmax), (ymin, ymax)) of a list of trajectory arrays (..., T, 2): the range coverage
+    counts over where an environment states none (a Gymnasium environment's unbounded position).
+    An axis without spread is widened by 1e-6 on each side."""
+    pts = np.concatenate([np.asarray(p, np.float64).reshape(-1, 2) for p in positions])
     lo, hi = pts.min(0), pts.max(0)
     flat = hi - lo < 1e-12
     lo, hi = np.where(flat, lo - 1e-6, lo), np.where(flat, hi + 1e-6, hi)
