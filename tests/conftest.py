@@ -47,6 +47,13 @@ RUN = {"hidden_dim": 32, "batch_size": 32, "replay_size": 2000, "check_every": 5
        "eval_episodes": 1, "eval_every": 1000, "checkpoint_every": 1000, "walk_repeats": 1}
 
 
+def checkpoint_arrays(path) -> dict:
+    """A checkpoint's arrays by name, without its metadata."""
+    import numpy as np
+    with np.load(path) as data:
+        return {k: data[k] for k in data.files if k != "__meta__"}
+
+
 def set_args(settings: dict) -> list[str]:
     """``--set key=value`` for each setting."""
     return [arg for key, value in settings.items() for arg in ("--set", f"{key}={value}")]

@@ -112,20 +112,34 @@ def test_coverage_counts_every_bucket_out_of_100():
 
 
 @pytest.mark.slow
-def test_a_method_trains_and_evaluates_on_an_ant_maze(tmp_path, capsys):
+def test_a_method_trains_evaluates_and_resumes_bit_for_bit_on_an_ant_maze(tmp_path, capsys):
     import json
+    import shutil
 
+    from conftest import checkpoint_arrays, set_args
     from discodance.cli import main
     settings = {"hidden_dim": 32, "batch_size": 32, "replay_size": 2000, "check_every": 500, "seed_steps": 200,
                 "skills": 4, "max_skills": 8, "growth_threshold": 2, "walk_repeats": 1, "eval_episodes": 1,
-                "eval_every": 1000, "checkpoint_every": 1000, "episode_length": 50}
+                "eval_every": 1000, "checkpoint_every": 500, "episode_length": 50}
+
     args = ["train", "--env", "ant/u", "--method", "disco-dance", "--seeds", "2", "--steps", "1500", "--out",
-            str(tmp_path / "run"), "--no-progress"] + [x for k, v in settings.items() for x in ("--set", f"{k}={v}")]
+            str(tmp_path / "run"), "--no-progress", *set_args(settings)]
     assert main(args) == 0, capsys.readouterr().err
     summary = json.loads((tmp_path / "run" / "eval.json").read_text())
     assert summary["reachable_buckets"] == 100 and set(summary["protocols"]) == {"sampled", "policy-mean"}
     assert all(1 <= b <= 100 for b in summary["buckets"])  # the start bucket at least
     assert (tmp_path / "run" / "skills.png").exists()
+    # as if killed after its last checkpoint before the end, then resumed: the same parameters,
+    # replay and MuJoCo states as the run that went on
+    killed = tmp_path / "killed"
+    shutil.copytree(tmp_path / "run", killed)
+    (killed / "checkpoint.prev.npz").replace(killed / "checkpoint.npz")
+    meta = json.loads(bytes(np.load(killed / "checkpoint.npz")["__meta__"]).decode())
+    assert max(meta["env_steps"]) < 1500
+    assert main(["train", "--resume", str(killed), "--no-progress"]) == 0
+    whole, resumed = checkpoint_arrays(tmp_path / "run" / "checkpoint.npz"), checkpoint_arrays(killed / "checkpoint.npz")
+    assert whole.keys() == resumed.keys()
+    assert not [k for k in whole if not np.array_equal(whole[k], resumed[k])]
 
 
 def test_the_simulator_state_survives_the_trip_through_the_training_state(pi):

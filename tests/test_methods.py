@@ -21,13 +21,17 @@ SMOKE = {"disco-dance": "bottleneck", "diayn": "y", "disdain": "w", "smm": "s", 
          "lsd-disco": "s", "upside": "w"}
 
 
-def train(tmp_path, method, maze, capsys):
+def train(tmp_path, method, maze, capsys, **more):
+    env = maze if "/" in maze else f"maze/{maze}"
     run = tmp_path / "run"
-    args = ["train", "--env", f"maze/{maze}", "--method", method, "--steps", "1500", "--out", str(run),
-            "--no-progress"] + set_args({**RUN, **SKILLS.get(method, {"skills": 4, "max_skills": 4})})
+    args = ["train", "--env", env, "--method", method, "--steps", "1500", "--out", str(run),
+            "--no-progress"] + set_args({**RUN, **SKILLS.get(method, {"skills": 4, "max_skills": 4}), **more})
     assert main(args) == 0, capsys.readouterr().err
     summary = json.loads((run / "eval.json").read_text())
-    assert 0 < summary["coverage"][0] <= 100, (method, maze)
+    if env.startswith("dmc/"):  # no coverage metric there
+        assert summary["mean"] is None and set(summary["protocols"]) == {"sampled", "policy-mean"}
+    else:
+        assert 0 < summary["coverage"][0] <= 100, (method, maze)
     assert summary["env_steps"][0] >= 1500
     assert (run / "skills.png").stat().st_size > 5000 and (run / "checkpoint.npz").exists()
     return run
@@ -46,6 +50,19 @@ def test_method_trains_evaluates_and_is_drawn(tmp_path, method, capsys):
 @pytest.mark.parametrize("method", METHODS)
 def test_method_trains_on_maze(tmp_path, method, maze, capsys):
     train(tmp_path, method, maze, capsys)
+
+
+# Every method on every Ant maze and DMC domain, stepped on the host (episodes cut to 50 steps).
+HOST_ENVS = ("ant/empty", "ant/u", "ant/pi", "dmc/cheetah_run", "dmc/quadruped_walk")
+
+
+@pytest.mark.slow
+@pytest.mark.matrix
+@pytest.mark.parametrize("env", HOST_ENVS)
+@pytest.mark.parametrize("method", METHODS)
+def test_method_trains_on_host_env(tmp_path, method, env, capsys):
+    pytest.importorskip("mujoco")
+    train(tmp_path, method, env, capsys, episode_length=50)
 
 
 def test_every_maze_has_a_smoke_run():

@@ -51,6 +51,17 @@ def test_the_default_growth_rule_is_the_releases_and_the_papers_text_is_a_varian
     assert resolve("ant/pi", "disco-dance").skills == 30 and resolve("ant/pi", "disco-dance").growth_compare == "<="
 
 
+def test_the_ant_presets_and_their_cpu_scale():
+    paper, cpu = resolve("ant/pi", "disco-dance"), resolve("ant/pi", "disco-dance+cpu")
+    assert (paper.hidden_dim, paper.batch_size, paper.steps, paper.entropy_coef) == (1024, 512, 5_000_000, 0.6)
+    assert (cpu.hidden_dim, cpu.batch_size, cpu.steps, cpu.entropy_coef, cpu.skills) == (128, 128, 300_000, 0.6, 30)
+    # LSD's reward is far below the entropy bonus at 0.6 on the Ant: its release's coefficient
+    for method in ("lsd", "lsd-disco+cpu"):
+        assert resolve("ant/u", method).entropy_coef == 0.003
+    assert resolve("maze/w", "lsd").entropy_coef == resolve("maze/w", "diayn").entropy_coef == 0.2
+    assert resolve("ant/u", "diayn").entropy_coef == 0.6
+
+
 def test_runs_are_named_by_their_growth_rule():
     from discodance.presets import run_label
     default = resolve("maze/w", "disco-dance").to_dict()

@@ -14,17 +14,12 @@ import time
 import numpy as np
 import pytest
 
-from conftest import TINY, set_args
+from conftest import TINY, checkpoint_arrays, set_args
 from discodance.cli import main
 
 # the module's run: DISCO-DANCE on Bottleneck, 2 seeds (a vmapped pair), growing and guided
 SETTINGS = {k: v for k, v in TINY.items() if k != "steps"}
 STEPS = 3000
-
-
-def checkpoint_arrays(path):
-    with np.load(path) as data:
-        return {k: data[k] for k in data.files if k != "__meta__"}
 
 
 @pytest.fixture(scope="module")

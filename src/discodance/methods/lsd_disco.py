@@ -2,6 +2,7 @@
 beside it for the skill accuracies guidance needs, and DISCO-DANCE's guided skill set."""
 
 from discodance.methods.base import Method, guided_skill_set
+from discodance.methods.lsd import lsd_agent
 from discodance.objectives.diayn import Diayn, WithDiscriminator
 from discodance.objectives.lsd import Lsd
 
@@ -13,7 +14,7 @@ class LsdDisco(Method):
     objective_type = WithDiscriminator
 
     def preset(self, level):
-        return guided_skill_set(level)
+        return {**guided_skill_set(level), **lsd_agent(level)}
 
     def objective(self, cfg, feature_dim, capacity, features):
         return WithDiscriminator(Lsd(feature_dim, capacity, cfg.hidden_dim, cfg.lr, features),
