@@ -1,4 +1,4 @@
-"""The command line: ``discodance train | eval | plot | sweep | table | bench``."""
+"""The command line: ``discodance train | finetune | eval | plot | sweep | table | bench``."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from discodance.core.errors import EXIT_INTERRUPTED, CheckpointError, ConfigError, DiscoDanceError
-from discodance.core.rundir import CONFIG, COVERAGE, COVERAGE_FIGURE, EVAL, SWEEP, read_table
+from discodance.core.rundir import CONFIG, COVERAGE, COVERAGE_FIGURE, EVAL, SELECTION, SWEEP, read_table
 
 _TRAIN_DEFAULTS = {"env": "maze/bottleneck", "method": "disco-dance"}
 
@@ -36,7 +36,7 @@ def _span(part: str):
 def cmd_train(args) -> int:
     from discodance.config import apply_overrides, defaults, field_docs
     from discodance.presets import resolve
-    from discodance.train.trainer import Trainer
+    from discodance.train.trainer import Trainer, read_config
 
     if args.list_settings:
         values = defaults()
@@ -50,6 +50,12 @@ def cmd_train(args) -> int:
         return 0
     if args.resume:
         _check_resume_flags(args)
+        if read_config(args.resume).task:  # a finetuning run (discodance finetune)
+            from discodance.train.finetune import FinetuneTrainer
+            trainer = FinetuneTrainer.resume(args.resume, steps=args.steps)
+            print(f"resuming {args.resume} at env step {int(trainer.env_steps.min()):,}", file=sys.stderr)
+            _print_finetune(trainer.train(progress=not args.no_progress))
+            return 0
         trainer = Trainer.resume(args.resume, steps=args.steps)
         print(f"resuming {args.resume} at env step {int(trainer.env_steps.min()):,}", file=sys.stderr)
     else:
@@ -70,6 +76,36 @@ def cmd_train(args) -> int:
     figures = write_figures(trainer.run, load_rollouts(trainer.run), trainer.run.dir)
     print(f"wrote {trainer.run.dir / EVAL}, " + ", ".join(str(f) for f in figures))
     return 0
+
+
+def cmd_finetune(args) -> int:
+    from discodance.config import apply_overrides
+    from discodance.train import finetune
+
+    overrides = apply_overrides({}, args.set or [])
+    if args.init_critic:
+        overrides["init_critic"] = args.init_critic
+    out = args.out or Path("runs") / (f"{Path(args.from_dir).name}-{args.task}-{'scratch' if args.scratch else 'finetune'}"
+                                      f"-{time.strftime('%Y%m%d-%H%M%S')}")
+    trainer = finetune.start(args.from_dir, args.task, out, steps=args.steps, scratch=args.scratch, overrides=overrides)
+    cfg = trainer.cfg
+    print(f"run directory: {trainer.run.dir}  ({'SCRATCH' if args.scratch else cfg.method} on {cfg.env}, task "
+          f"{cfg.task}, {cfg.seeds} seed(s), {cfg.steps:,} env steps each; skills "
+          f"{', '.join(str(c) for c in json.loads((trainer.run.dir / SELECTION).read_text())['chosen'])})",
+          file=sys.stderr)
+    _print_finetune(trainer.train(progress=not args.no_progress))
+    return 0
+
+
+def _print_finetune(summary: dict) -> None:
+    for seed, ret, steps in zip(summary["seeds"], summary["return"], summary["env_steps"]):
+        print(f"seed {seed}: return {ret:8.2f} after {steps:,} env steps")
+    print(f"{summary['init']} {summary['method']} on {summary['task']}: return {summary['mean']:.2f} +- "
+          f"{summary['std']:.2f} over {len(summary['seeds'])} seed(s)")
+    for name, protocol in summary["protocols"].items():
+        reached = (f"; reached the goal: {sum(s is not None for s in protocol['reached_at'])}/{len(summary['seeds'])}"
+                   if "reached_at" in protocol else "")
+        print(f"  {name} actions: {protocol['mean']:.2f} +- {protocol['std']:.2f}{reached}")
 
 
 def _check_resume_flags(args) -> None:
@@ -330,6 +366,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--list-settings", action="store_true", help="list every setting with its default and meaning")
     p.add_argument("--list-envs", action="store_true", help="list every environment name")
     p.set_defaults(fn=cmd_train)
+
+    p = sub.add_parser("finetune", help="put a pretrained run's skill to work on a downstream task "
+                                        "(docs/finetuning.md); resume with `train --resume DIR`")
+    p.add_argument("--from", dest="from_dir", type=Path, required=True, metavar="RUN",
+                   help="the pretrained run directory (its checkpoint)")
+    p.add_argument("--task", required=True, help="a DMC task of the run's domain (e.g. cheetah_flip), or goal "
+                                                 "on an Ant maze")
+    p.add_argument("--steps", type=int, help="finetuning env steps per seed (default: 100k on DMC, 1M on Ant)")
+    p.add_argument("--scratch", action="store_true", help="SCRATCH: the same networks from a fresh initialisation")
+    p.add_argument("--init-critic", dest="init_critic", choices=("trunk", "all-but-last"),
+                   help="what of the pretrained critic to keep (default trunk, URLB's)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="any setting of the finetuning run")
+    p.add_argument("--out", type=Path, help="run directory (default runs/<run>-<task>-finetune-<time>)")
+    p.add_argument("--no-progress", action="store_true", help="no progress display")
+    p.set_defaults(fn=cmd_finetune)
 
     p = sub.add_parser("eval", help="coverage per seed, mean +- std, written to DIR/eval.json (or --out FOLDER)")
     p.add_argument("run_dir", type=Path)

@@ -141,6 +141,22 @@ class Config:
     kl_clamp: bool = False
     """Release quirk: clamp the KL to [1, 100] and set values below 10 to 1."""
 
+    # --- downstream finetuning (docs/finetuning.md; `discodance finetune` sets these) -----------
+    task: str = ""
+    """The downstream task whose reward trains the policy: a DMC task (env dmc/<task>) or goal (the
+    Ant mazes); empty: pretraining, which ignores rewards."""
+    init_from: str = ""
+    """The pretrained run whose checkpoint initialises a finetuning run; empty with a task: SCRATCH,
+    the same networks from a fresh initialisation."""
+    init_critic: str = "trunk"
+    """What of the pretrained critic a finetuning run keeps: 'trunk' (its first layer, URLB's
+    init_from) or 'all-but-last' (every layer but the output); the actor is kept whole."""
+    select_episodes: int = 1
+    """Rollouts of each pretrained skill (policy mean) whose task return picks the finetuned skill."""
+    success_radius: float = 0.5
+    """Ant goal reaching: an evaluation rollout succeeds when the torso comes within this
+    obstacle-aware distance (m) of the goal."""
+
     # --- evaluation, logging, checkpoints -----------------------------------------------------
     eval_every: int = 100_000
     """Environment steps between coverage evaluations during training."""
@@ -186,7 +202,8 @@ class Config:
 FIELDS = {f.name: f for f in dataclasses.fields(Config) if f.name != "own"}
 CHOICES = {"method": methods.METHODS, "priority": PRIORITIES, "density": DENSITIES,
            "new_skill_init": ("guide", "scratch"), "growth_compare": COMPARISONS,
-           "convergence_test": CONVERGENCE_TESTS, "growth_count": GROWTH_COUNTS}
+           "convergence_test": CONVERGENCE_TESTS, "growth_count": GROWTH_COUNTS,
+           "init_critic": ("trunk", "all-but-last")}
 # Settings of one method, named <method>_<field> before they moved into the method's module.
 LEGACY = {f"{m.name}_{f.name}": f"{m.name}.{f.name}" for m in methods.REGISTRY.values() if m.Settings
           for f in dataclasses.fields(m.Settings)}
@@ -356,6 +373,12 @@ def _validate(cfg: Config) -> None:
     for name in ("lr", "tau", "cell_size"):
         need(getattr(cfg, name) > 0, f"{name} must be positive, got {getattr(cfg, name)}")
     need(cfg.seed >= 0, f"seed must be non-negative, got {cfg.seed}")
+    need(not cfg.task or not (cfg.guide or cfg.grow),
+         f"task={cfg.task!r}: a finetuning run trains one skill on the task's reward, without guidance or "
+         f"growth (set guide=false grow=false, as `discodance finetune` does)")
+    need(not cfg.init_from or cfg.task, "init_from is for finetuning runs: set a task too (`discodance finetune`)")
+    need(cfg.success_radius > 0 and cfg.select_episodes >= 1,
+         "success_radius must be positive and select_episodes at least 1")
     need(0 <= cfg.discount < 1, f"discount must lie in [0, 1), got {cfg.discount}")
     need(0 < cfg.epsilon < 1, f"epsilon must lie in (0, 1), got {cfg.epsilon}")
     need(cfg.tau <= 1, f"tau must be at most 1, got {cfg.tau}")

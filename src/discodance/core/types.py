@@ -72,6 +72,8 @@ def step_or_hold(env, state, action, move):
 # The replay column of environments that can terminate (``can_terminate``): the transition ends
 # its episode in a terminal state, whose value the critic does not bootstrap.
 TERMINAL = "terminal"
+# The replay column of a finetuning run's task reward (docs/finetuning.md).
+REWARD = "reward"
 
 
 class Batch(NamedTuple):

@@ -33,17 +33,37 @@ def known_envs() -> list[str]:
             + [f"dmc/{t}" for t in DMC_TASKS])
 
 
+# The downstream tasks (docs/finetuning.md): a DMC environment's own task, the Ant mazes' goal.
+ANT_TASKS = ("goal",)
+
+
+def tasks_of(name: str) -> tuple[str, ...]:
+    """The downstream tasks that ``name``'s pretraining serves: a DMC domain's four tasks, the
+    Ant mazes' goal reaching; none for the 2D mazes and Gymnasium environments."""
+    family, _, rest = name.partition("/")
+    if family == "dmc" and rest in DMC_TASKS:
+        return tuple(t for t in DMC_TASKS if t.partition("_")[0] == rest.partition("_")[0])
+    return ANT_TASKS if family == "ant" else ()
+
+
 def make(name: str, episode_length: int | None = None, action_range: float | None = None,
-         ant_gear: float | None = None, env_kwargs: str = "", position: str = "", coverage_range: str = "") -> Env:
+         ant_gear: float | None = None, env_kwargs: str = "", position: str = "", coverage_range: str = "",
+         task: str = "") -> Env:
     """Build an environment by name; ``episode_length`` and ``action_range`` override its
     defaults (the Ant mazes' actions are in [-1, 1], scaled by ``ant_gear``). A ``gym/<id>``
     takes ``env_kwargs`` (JSON), ``position`` (observation indices, "0,1") and
-    ``coverage_range`` ("xmin,xmax,ymin,ymax") as their command-line texts."""
+    ``coverage_range`` ("xmin,xmax,ymin,ymax") as their command-line texts. ``task``: the
+    downstream task whose reward each step carries (``dmc/<task>``: its own task; ``ant/*``:
+    ``goal``); empty for pretraining, which ignores rewards."""
+    family, _, rest = name.partition("/")
+    if task and not (task == "goal" and family == "ant" or family == "dmc" and task == rest):
+        own = {"dmc": f"its own task, {rest}", "ant": "goal"}.get(family)
+        raise ConfigError(f"task {task!r} is not a task of {name}" + (f": it has {own}" if own else
+                                                                      ": only the Ant mazes and DMC have tasks"))
     if episode_length is not None and episode_length < 1:
         raise ConfigError(f"episode_length must be a positive number of steps, got {episode_length}")
     if action_range is not None and not action_range > 0:
         raise ConfigError(f"action_range must be positive, got {action_range}")
-    family, _, rest = name.partition("/")
     if family == "gym" and rest:
         if action_range not in (None, 1.0):
             raise ConfigError(f"{name}'s actions are rescaled from [-1, 1] to its action space's bounds: "
@@ -58,14 +78,14 @@ def make(name: str, episode_length: int | None = None, action_range: float | Non
     if family == "dmc" and rest in DMC_TASKS:
         from discodance.envs.dmc import DmcSim
         from discodance.envs.host import HostEnv
-        return HostEnv(DmcSim(rest, name, episode_length=episode_length))
+        return HostEnv(DmcSim(rest, name, episode_length=episode_length, rewarded=bool(task)))
     if family == "ant" and rest in ANT_MAZES:
         if action_range not in (None, 1.0):
             raise ConfigError(f"{name}'s actions are motor controls in [-1, 1]: leave action_range at 0 "
                               f"and set ant_gear to scale their torque")
         from discodance.envs.ant import AntMaze
         from discodance.envs.host import HostEnv
-        return HostEnv(AntMaze(rest, name, episode_length=episode_length, gear=ant_gear))
+        return HostEnv(AntMaze(rest, name, episode_length=episode_length, gear=ant_gear, goal=task == "goal"))
     if family in FAMILIES and rest:
         if rest in PAPER_MAZES:
             layout = paper_layout(rest)

@@ -67,6 +67,10 @@ MAZES = {
     "empty": AntMazeSpec("empty", _PI_OUTER, ((-4.0, 4.0), (-4.0, 4.0)), _PI_START, 10.0),
 }
 
+# The goal-reaching task (antmazes.md section 6): the goal region farthest from the start, the
+# start region reflected across x = 0; its centre is the distance field's source.
+GOALS = {"u": (2.375, 2.5), "pi": (1.375, 3.5), "empty": (1.375, 3.5)}
+
 # The four legs: the hip's direction from the torso and the ankle's hinge axis and range (degrees).
 _LEGS = (((1, 1), (-1, 1, 0), (30, 70)),     # 1 front left
          ((-1, 1), (1, 1, 0), (-70, -30)),   # 2 front right
@@ -142,11 +146,18 @@ class AntMaze:
     action_dim = 8
     action_range = 1.0
 
-    def __init__(self, maze: str, name: str, episode_length: int | None = None, gear: float | None = None):
+    def __init__(self, maze: str, name: str, episode_length: int | None = None, gear: float | None = None,
+                 goal: bool = False):
         import mujoco
         from mujoco import rollout
 
         self.spec = MAZES[maze]
+        # the goal task: r = -d_geo(torso, goal) / max d_geo over the maze, in [-1, 0]
+        self.rewarded = goal
+        if goal:
+            from discodance.envs.geodesic import distance_field
+            self.goal = GOALS[maze]
+            self.field = distance_field(self.spec.walls, self.spec.free, self.goal)
         self.name, self.episode_length = name, episode_length or EPISODE_LENGTH
         self.gear = gear or self.spec.gear
         self.extent = self.spec.free
@@ -178,6 +189,14 @@ class AntMaze:
 
     def position(self, obs):
         return obs[..., :2]
+
+    def goal_distance(self, xy: np.ndarray) -> np.ndarray:
+        """(..., 2) torso positions -> (...) obstacle-aware distances to the goal (m)."""
+        return self.field.at(xy)
+
+    def reward(self, states: np.ndarray) -> np.ndarray:
+        """The goal task's reward at each state, normalised so the lowest is -1."""
+        return (-self.goal_distance(states[:, self._qpos][:, :2]) / self.field.farthest).astype(np.float32)
 
     # ---- coverage and figures
     def coverage_buckets(self, bins: int) -> np.ndarray:

@@ -84,11 +84,12 @@ def _physics_and_task(domain: str):
 class DmcSim:
     """A ``HostSimulator`` (envs/host.py) of one DMC task's domain."""
 
-    def __init__(self, task: str, name: str, episode_length: int | None = None):
+    def __init__(self, task: str, name: str, episode_length: int | None = None, rewarded: bool = False):
         import mujoco
         from mujoco import rollout
 
         self.task, self.name = task, name
+        self.rewarded = rewarded  # finetuning: each step rewarded by ``task`` (pretraining ignores it)
         self.domain = task.partition("_")[0]
         self.physics, self._task = _physics_and_task(self.domain)
         self.model, self.data = self.physics.model.ptr, self.physics.data.ptr

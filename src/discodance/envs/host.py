@@ -53,6 +53,9 @@ class HostSimulator(Protocol):
         """(bins, bins) bool: the buckets over ``extent`` that coverage counts."""
         ...
 
+    # A simulator with a task reward (finetuning, docs/finetuning.md) also has ``rewarded = True``
+    # and ``reward(states) -> (B,)``: the reward of the step that led to each state (0 after a reset).
+
 
 class HostState(NamedTuple):
     """``core.types.EnvState``'s fields and the simulator's state."""
@@ -89,9 +92,12 @@ class HostEnv:
             if hasattr(sim, attr):
                 setattr(self, attr, getattr(sim, attr))
         self.can_terminate = bool(getattr(sim, "can_terminate", False))
+        # a simulator with a task (finetuning) rewards each step: ``sim.reward(states)`` after it
+        self.rewarded = bool(getattr(sim, "rewarded", False))
         self._out = (jax.ShapeDtypeStruct((2 * sim.state_dim,), jnp.uint32),
                      jax.ShapeDtypeStruct((sim.obs_dim,), jnp.float32),
-                     jax.ShapeDtypeStruct((2,), jnp.bool_))
+                     jax.ShapeDtypeStruct((2,), jnp.bool_),
+                     jax.ShapeDtypeStruct((), jnp.float32))
 
     def position(self, obs):
         return self.sim.position(obs)
@@ -114,14 +120,15 @@ class HostEnv:
     def _host_out(self, states, lead):
         obs = np.asarray(self.sim.observe(states), np.float32)
         flags = self.sim.flags(states) if self.can_terminate else np.zeros((len(states), 2), bool)
+        reward = self.sim.reward(states) if self.rewarded else np.zeros(len(states))
         return (_pack(states).reshape(lead + (-1,)), obs.reshape(lead + (self.obs_dim,)),
-                np.asarray(flags, bool).reshape(lead + (2,)))
+                np.asarray(flags, bool).reshape(lead + (2,)), np.asarray(reward, np.float32).reshape(lead))
 
     # the JAX side
     def reset(self, key) -> HostState:
         key, k = jax.random.split(key)
         seed = jax.random.bits(k, (), jnp.uint32)
-        sim, obs, flags = jax.pure_callback(self._host_reset, self._out, seed, vmap_method="broadcast_all")
+        sim, obs, flags, _ = jax.pure_callback(self._host_reset, self._out, seed, vmap_method="broadcast_all")
         zero = jnp.zeros((), jnp.float32)
         return HostState(obs=obs, reward=zero, done=jnp.asarray(False), t=jnp.zeros((), jnp.int32), key=key, sim=sim,
                          terminal=flags[0], ended=flags[1])
@@ -131,9 +138,10 @@ class HostEnv:
         key, k = jax.random.split(state.key)
         seed = jax.random.bits(k, (), jnp.uint32)
         move = jnp.asarray(move, bool)
-        sim, obs, flags = jax.pure_callback(self._host_step, self._out, state.sim, action, seed, move,
-                                            vmap_method="broadcast_all")
+        sim, obs, flags, reward = jax.pure_callback(self._host_step, self._out, state.sim, action, seed, move,
+                                                    vmap_method="broadcast_all")
         t = state.t + move.astype(jnp.int32)
         key = jnp.where(move, key, state.key)
-        return HostState(obs=obs, reward=jnp.zeros((), jnp.float32), done=t >= self.episode_length, t=t, key=key,
+        reward = jnp.where(move, reward, 0.0)  # a held step earns nothing
+        return HostState(obs=obs, reward=reward, done=t >= self.episode_length, t=t, key=key,
                          sim=sim, terminal=flags[0], ended=flags[1])

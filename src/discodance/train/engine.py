@@ -26,8 +26,9 @@ import jax.numpy as jnp
 from discodance import methods
 from discodance.agents import sac
 from discodance.core.errors import ConfigError
-from discodance.core.types import TERMINAL
+from discodance.core.types import REWARD, TERMINAL
 from discodance.objectives import guide as gd
+from discodance.objectives.task import TaskReward
 from discodance.skills import skillset as sk
 from discodance.skills.guide_selection import select_guide
 from discodance.train import replay as rb
@@ -65,6 +66,8 @@ class Pieces:
         self.obs_dim, self.action_dim, self.r = env.obs_dim, env.action_dim, env.action_range
         self.disc_dim = int(env.position(jnp.zeros(env.obs_dim)).shape[-1])
         self.objective = method.objective(cfg, self.disc_dim, self.capacity, env.position)
+        if cfg.task:  # finetuning: the task's reward (the method's objective shapes the skills only)
+            self.objective = TaskReward(self.objective)
         self.discrete = self.objective.discrete
         # discrete skills index the skill set's slots; continuous skills are vectors in R^d
         self.skill_dim = 1 if self.discrete else self.objective.skill_dim
@@ -75,7 +78,8 @@ class Pieces:
                                    action_range=self.r)
         # an environment that can end episodes early marks terminal transitions in the replay
         self.terminates = bool(getattr(env, "can_terminate", False))
-        self.extra = tuple(method.replay_columns) + ((TERMINAL,) if self.terminates else ())
+        self.extra = ((REWARD,) if cfg.task else tuple(method.replay_columns)) + \
+            ((TERMINAL,) if self.terminates else ())
 
     # ------------------------------------------------------------------ state
     def init_state(self, key) -> TrainState:
@@ -135,11 +139,14 @@ class Pieces:
                 if directed is not None:
                     a = jnp.where(t >= directed, random, a)
             before, env_state = env_state, env.step(env_state, a)
-            extra = {} if directed is None else {self.extra[0]: t >= directed}
+            columns = {REWARD: env_state.reward}
+            if directed is not None:
+                columns[self.extra[0]] = t >= directed
             keep = live
             if self.terminates:  # the terminal transition is kept, the held steps after it are not
                 keep = live & ~before.ended
-                extra[TERMINAL] = env_state.terminal
+                columns[TERMINAL] = env_state.terminal
+            extra = {name: columns[name] for name in self.extra}  # in the replay's column order
             return env_state, rb.insert(replay, obs, a, env_state.obs, z, keep=keep, extra=extra or None)
 
         def block(carry, xs):
@@ -172,21 +179,23 @@ class Pieces:
         return points[: self.R] if self.R > 0 else points
 
     def rollouts(self, actor, skill_of, key, deterministic: bool):
-        """One episode per entry of ``skill_of`` from fresh resets: positions (N, T+1, d)
-        and the final environment states."""
+        """One episode per entry of ``skill_of`` from fresh resets: positions (N, T+1, d),
+        the final environment states and the returns (N,) of the task reward (0 in pretraining)."""
         env = self.env
         k_reset, k_steps = jax.random.split(key)
         states = jax.vmap(env.reset)(jax.random.split(k_reset, skill_of.shape[0]))
 
-        def step(es, k):
+        def step(carry, k):
+            es, ret = carry
             keys = jax.random.split(k, skill_of.shape[0])
             a = jax.vmap(lambda o, z, kk: sac.act(actor, o, z, kk, self.r, deterministic))(es.obs, skill_of, keys)
             es = jax.vmap(env.step)(es, a)
-            return es, env.position(es.obs)
+            return (es, ret + es.reward), env.position(es.obs)
 
-        final, path = jax.lax.scan(step, states, jax.random.split(k_steps, self.T))
+        zero = jnp.zeros(skill_of.shape[0], jnp.float32)
+        (final, returns), path = jax.lax.scan(step, (states, zero), jax.random.split(k_steps, self.T))
         positions = jnp.concatenate([env.position(states.obs)[None], path], 0)
-        return jnp.swapaxes(positions, 0, 1), final
+        return jnp.swapaxes(positions, 0, 1), final, returns
 
     def eval_skills(self):
         """The skills every evaluation rolls out, ``eval_episodes`` times each: every slot, or
@@ -311,7 +320,7 @@ class SkillSetLoop:
         p = self.p
         skill_of = jnp.repeat(jnp.arange(p.capacity), p.cfg.walk_repeats)
         k_roll, k_walk = jax.random.split(key)
-        _, final = p.rollouts(state.agent.actor, skill_of, k_roll, deterministic=False)
+        _, final, _ = p.rollouts(state.agent.actor, skill_of, k_roll, deterministic=False)
         if p.R > 0:
             points = jax.vmap(p.random_walk)(final, jax.random.split(k_walk, skill_of.shape[0]))
         else:
@@ -326,8 +335,26 @@ class SkillSetLoop:
         """``eval_episodes`` rollouts of every skill, with sampled actions or (``deterministic``)
         the policy's mean: positions (K, E, T+1, d)."""
         p = self.p
-        positions, _ = p.rollouts(state.agent.actor, p.eval_skills(), key, deterministic)
+        positions, _, _ = p.rollouts(state.agent.actor, p.eval_skills(), key, deterministic)
         return positions.reshape(p.capacity, p.cfg.eval_episodes, p.T + 1, -1)
+
+
+class TaskLoop(SkillSetLoop):
+    """Finetuning on a task's reward (docs/finetuning.md): the skill set holds one skill, the one
+    chosen, and an evaluation is that skill's returns."""
+
+    def evaluate(self, state: TrainState, key, deterministic: bool):
+        """``eval_episodes`` rollouts of the finetuned skill: positions (E, T+1, d), returns (E,)."""
+        skill_of = jnp.full((self.p.cfg.eval_episodes,), jnp.argmax(state.skills.active))
+        positions, _, returns = self.p.rollouts(state.agent.actor, skill_of, key, deterministic)
+        return {"positions": positions, "returns": returns}
+
+    def skill_returns(self, state: TrainState, key):
+        """Each skill slot's mean task return over ``select_episodes`` policy-mean rollouts (K,)."""
+        p = self.p
+        skill_of = jnp.repeat(jnp.arange(p.capacity), p.cfg.select_episodes)
+        _, _, returns = p.rollouts(state.agent.actor, skill_of, key, deterministic=True)
+        return returns.reshape(p.capacity, p.cfg.select_episodes).mean(-1)
 
 
 # The evaluation protocols every evaluation runs, with the same resets (docs/coverage.md): each
@@ -345,6 +372,7 @@ class Engine(NamedTuple):
     grow: Callable          # (state, need, keys) -> (state, {"guide", "search_steps"})
     evaluate: Callable      # (state, keys) -> evaluation positions (seeds, K, E, L, d)
     learn: Callable         # (state of one seed, key) -> one update, unjitted (bench counts its FLOPs)
+    skill_returns: Callable | None  # finetuning: (state, keys) -> each skill slot's task return (seeds, K)
     pieces: Pieces
     loop: object
     warmup_episodes: int
@@ -366,7 +394,7 @@ def make_engine(cfg, env) -> Engine:
     set's), its chunks and evaluation, compiled over the seeds."""
     method = methods.get(cfg.method)
     pieces = Pieces(cfg, env, method)
-    loop = method.make_loop(pieces) or SkillSetLoop(pieces)
+    loop = TaskLoop(pieces) if cfg.task else method.make_loop(pieces) or SkillSetLoop(pieces)
     length = loop.segment_length
     if cfg.update_every > length:
         raise ConfigError(f"update_every={cfg.update_every} exceeds the episode length {length}: no update would "
@@ -413,4 +441,5 @@ def make_engine(cfg, env) -> Engine:
         grow=over_seeds(loop.grow, donate=True),
         evaluate=evaluation(over_seeds, loop, env),
         learn=lambda s, k: pieces.learn(s, s.agent, s.objective, s.replay, k),
+        skill_returns=over_seeds(loop.skill_returns) if cfg.task else None,
         pieces=pieces, loop=loop, warmup_episodes=warmup_episodes, episodes_per_chunk=episodes_per_chunk)

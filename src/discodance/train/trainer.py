@@ -61,7 +61,7 @@ class Run:
 def make_env(cfg: Config):
     return envs.make(cfg.env, episode_length=cfg.episode_length or None, action_range=cfg.action_range or None,
                      ant_gear=cfg.ant_gear or None, env_kwargs=cfg.env_kwargs, position=cfg.position,
-                     coverage_range=cfg.coverage_range)
+                     coverage_range=cfg.coverage_range, task=cfg.task)
 
 
 def build_engine(cfg: Config, env) -> Engine:

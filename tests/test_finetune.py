@@ -1,0 +1,116 @@
+"""Downstream finetuning (train/finetune.py, envs/geodesic.py): the goal task's distance field
+worked by hand, the initialisation protocol, the skill selection, SCRATCH, and a finetuning run
+end to end on an Ant maze."""
+
+import json
+
+import jax
+import numpy as np
+import pytest
+
+from conftest import set_args
+from discodance.agents import sac
+from discodance.cli import main
+from discodance.envs.geodesic import distance_field
+from discodance.train.finetune import only_skill, transplant
+
+SQRT2 = np.sqrt(2.0)
+
+
+def test_the_distance_field_goes_round_a_wall_by_hand():
+    # a 4 x 2 m room, a wall x in [1.9, 2.1] from the floor up to y = 1.5; cells of 0.1 m.
+    # From the goal's cell (centre (0.55, 0.55)) to the cell at (3.45, 0.55): up-right at 45
+    # degrees to (1.55, 1.55), right along y = 1.55 to (2.45, 1.55) past the wall's top, down-right
+    # at 45 degrees to (3.45, 0.55): 10 sqrt(2) + 9 + 10 sqrt(2) cells of 0.1 m.
+    walls = [((2.0, 0.75), (0.1, 0.75))]
+    field = distance_field(walls, ((0.0, 4.0), (0.0, 2.0)), goal=(0.55, 0.55), cell=0.1)
+    assert field.at(np.array([0.55, 0.55])) == 0.0
+    np.testing.assert_allclose(field.at(np.array([3.45, 0.55])), 0.1 * (20 * SQRT2 + 9), rtol=1e-9)
+    np.testing.assert_allclose(field.at(np.array([1.05, 0.55])), 0.5, rtol=1e-9)  # straight, 5 cells
+    assert np.isinf(field.at(np.array([2.0, 0.5])))  # inside the wall
+    with pytest.raises(ValueError, match="in a wall"):
+        distance_field(walls, ((0.0, 4.0), (0.0, 2.0)), goal=(2.0, 0.5), cell=0.1)
+
+
+@pytest.mark.parametrize("maze,start_to_goal,farthest", [("u", 11.0, 12.4), ("pi", 13.9, 14.8)])
+def test_the_ant_goals_distances_are_the_references(maze, start_to_goal, farthest):
+    # shared/reference/antmazes.md section 6: start and goal centres, 0.05 m grid, no inflation
+    from discodance.envs.ant import GOALS, MAZES
+    spec = MAZES[maze]
+    field = distance_field(spec.walls, spec.free, GOALS[maze])
+    start = np.array([np.mean(spec.start[0]), np.mean(spec.start[1]) if maze == "pi" else 2.5])
+    assert abs(field.at(start) - start_to_goal) < 0.15 and abs(field.farthest - farthest) < 0.15
+
+
+def test_the_goal_reward_is_minus_the_normalised_distance():
+    from discodance.envs.ant import AntMaze
+    ant = AntMaze("u", "ant/u", goal=True)
+    states = ant.reset(np.array([3], np.uint32))
+    xy = states[:, ant._qpos][:, :2]
+    np.testing.assert_allclose(ant.reward(states), -ant.goal_distance(xy) / ant.field.farthest, rtol=1e-6)
+    assert -1.0 <= ant.reward(states)[0] < -0.8  # the start is nearly the farthest point from the goal
+
+
+def test_initialisation_keeps_the_actor_and_the_critic_trunk_only():
+    keys = jax.random.split(jax.random.PRNGKey(0), 4)
+    fresh = sac.init_agent(keys[0], keys[1], 5, 2, 4, 16, 1e-3)
+    pre = sac.init_agent(keys[2], keys[3], 5, 2, 4, 16, 1e-3)
+    agent = transplant(fresh, pre, "trunk")
+    same = lambda a, b: all(np.array_equal(x, y) for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)))  # noqa: E731
+    assert same(agent.actor, pre.actor) and same(agent.critic["trunk"], pre.critic["trunk"])
+    assert same(agent.critic["hidden"], fresh.critic["hidden"]) and same(agent.critic["out"], fresh.critic["out"])
+    assert not same(agent.critic["hidden"], pre.critic["hidden"])
+    assert same(agent.target_critic, agent.critic)
+    assert same(agent.actor_opt, fresh.actor_opt)  # fresh Adam moments
+    other = transplant(fresh, pre, "all-but-last")
+    assert same(other.critic["hidden"], pre.critic["hidden"]) and same(other.critic["out"], fresh.critic["out"])
+
+
+def test_one_skill_is_left_active_per_seed():
+    from discodance.skills.skillset import init_skillset
+    skills = jax.tree.map(lambda x: np.stack([x, x]), init_skillset(6, 4, 5))
+    one = only_skill(skills, np.array([3, 1]))
+    assert one.active.tolist() == [[False, False, False, True, False, False], [False, True, False, False, False, False]]
+    assert one.n_active.tolist() == [1, 1]
+
+
+PRETRAIN = {"hidden_dim": 32, "batch_size": 32, "replay_size": 2000, "check_every": 500, "seed_steps": 200,
+            "skills": 4, "max_skills": 4, "eval_episodes": 1, "eval_every": 1000, "checkpoint_every": 1000,
+            "episode_length": 50}
+FINETUNE = {"eval_every": 500, "eval_episodes": 2, "check_every": 500, "checkpoint_every": 500, "seed_steps": 100,
+            "success_radius": 20.0}  # a radius the whole maze lies in: every evaluation succeeds
+
+
+@pytest.mark.slow
+def test_a_pretrained_ant_finetunes_to_the_goal_and_scratch_runs_beside_it(tmp_path, capsys):
+    pre = tmp_path / "pre"
+    assert main(["train", "--env", "ant/u", "--method", "diayn", "--seeds", "2", "--steps", "1000", "--out", str(pre),
+                 "--no-progress", *set_args(PRETRAIN)]) == 0, capsys.readouterr().err
+    for name, more in (("ft", []), ("scratch", ["--scratch"])):
+        assert main(["finetune", "--from", str(pre), "--task", "goal", "--steps", "1000", "--out",
+                     str(tmp_path / name), "--no-progress", *more, *set_args(FINETUNE)]) == 0, capsys.readouterr().err
+    selection = json.loads((tmp_path / "ft" / "selection.json").read_text())
+    returns = np.array(selection["returns"], float)
+    assert returns.shape == (2, 4) and selection["chosen"] == returns.argmax(-1).tolist()  # the best skill
+    summary = json.loads((tmp_path / "ft" / "eval.json").read_text())
+    assert summary["init"] == "pretrained" and summary["task"] == "goal" and summary["env_steps"] == [1000, 1000]
+    for protocol in summary["protocols"].values():
+        # rewards lie in [-1, 0]: a return over 50 steps in [-50, 0]
+        assert all(-50 <= r <= 0 for r in protocol["return"]) and protocol["success"] == [True, True]
+        assert protocol["reached_at"] == [600, 600]  # the first evaluation: seed steps 100 + one chunk
+    config = json.loads((tmp_path / "ft" / "config.json").read_text())
+    assert (config["task"], config["guide"], config["grow"], config["init_critic"]) == ("goal", False, False, "trunk")
+    scratch = json.loads((tmp_path / "scratch" / "eval.json").read_text())
+    assert scratch["init"] == "scratch" and scratch["skill"] == [0, 0]
+    assert "reached the goal: 2/2" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("task,message", [("cheetah_run", "does not follow from a run on ant/u"),
+                                          ("goal", "is not supported yet")])
+def test_a_task_the_pretrained_run_cannot_serve_is_refused(tmp_path, capsys, task, message):
+    method = "diayn" if task != "goal" else "aps"
+    (tmp_path / "pre").mkdir()
+    from discodance.presets import resolve
+    (tmp_path / "pre" / "config.json").write_text(resolve("ant/u", method).to_json())
+    assert main(["finetune", "--from", str(tmp_path / "pre"), "--task", task, "--out", str(tmp_path / "ft")]) == 2
+    assert message in capsys.readouterr().err and not (tmp_path / "ft").exists()
