@@ -114,3 +114,53 @@ def test_a_task_the_pretrained_run_cannot_serve_is_refused(tmp_path, capsys, tas
     (tmp_path / "pre" / "config.json").write_text(resolve("ant/u", method).to_json())
     assert main(["finetune", "--from", str(tmp_path / "pre"), "--task", task, "--out", str(tmp_path / "ft")]) == 2
     assert message in capsys.readouterr().err and not (tmp_path / "ft").exists()
+
+
+def _finetune_run(folder, method, task, seeds, returns, init="pretrained", env=None, reached=None):
+    """A finished finetuning run's config.json and eval.json (and returns.csv for the goal)."""
+    folder.mkdir(parents=True)
+    env = env or f"dmc/{task}"
+    (folder / "config.json").write_text(json.dumps({"env": env, "method": method, "task": task,
+                                                    "eval_deterministic": True}))
+    protocol = {"return": returns}
+    if reached is not None:
+        protocol["reached_at"] = reached
+        rows = ["chunk,seed,env_steps,return_policy-mean,success_policy-mean"]
+        rows += [f"{i},{s},{steps},0,{int(r is not None and r <= steps)}" for s, r in zip(seeds, reached)
+                 for i, steps in enumerate((1000, 2000, 3000))]
+        (folder / "returns.csv").write_text("\n".join(rows) + "\n")
+    (folder / "eval.json").write_text(json.dumps({"env": env, "method": method, "task": task, "init": init,
+                                                  "seeds": seeds, "return": returns,
+                                                  "protocols": {"policy-mean": protocol}}))
+
+
+def test_the_finetuning_tables_and_rliable_aggregates_from_run_directories(tmp_path, capsys):
+    from discodance.eval import downstream
+    _finetune_run(tmp_path / "a", "disco-dance", "cheetah_run", [0, 1, 2], [600.0, 500.0, 700.0])
+    _finetune_run(tmp_path / "b", "disco-dance", "cheetah_flip", [0, 1, 2], [300.0, 300.0, 300.0])
+    _finetune_run(tmp_path / "c", "disco-dance", "cheetah_run", [0, 1, 2], [600.0, 500.0, 700.0], init="scratch")
+    _finetune_run(tmp_path / "d", "disco-dance", "cheetah_flip", [0, 1, 2], [100.0, 200.0, 300.0], init="scratch")
+    cells = downstream.collect(tmp_path)
+    assert cells[("disco-dance", "cheetah_run")] == {0: 600.0, 1: 500.0, 2: 700.0}
+    table = downstream.e2_table(cells)
+    assert "| disco-dance | 600.0 ± 100.0 [3] | 300.0 ± 0.0 [3] | 450.0 over 2 |" in table
+    assert "| paper | 602.7 ± 36.6 | 703.8 ± 60.4 |" in table  # (the paper's columns in the table's order)
+    matrices = downstream.score_matrices(cells)
+    assert matrices["scratch"].tolist() == [[0.6, 0.1], [0.5, 0.2], [0.7, 0.3]]  # seeds x tasks, / 1,000
+    points, intervals = downstream.aggregates({"flat": np.full((3, 2), 0.3), **matrices}, reps=200)
+    np.testing.assert_allclose(points["flat"], [0.3, 0.3, 0.3, 0.7])  # IQM, mean, median, optimality gap
+    np.testing.assert_allclose(points["scratch"][1], np.mean([0.6, 0.5, 0.7, 0.1, 0.2, 0.3]))
+    assert (intervals["scratch"][0] <= points["scratch"] + 1e-9).all() and \
+        (points["scratch"] <= intervals["scratch"][1] + 1e-9).all()
+    assert main(["table", str(tmp_path)]) == 0 and (tmp_path / "finetune.md").exists()
+    assert main(["plot", str(tmp_path)]) == 0
+    assert (tmp_path / "finetune-profiles.png").exists() and (tmp_path / "finetune-profiles-aggregates.png").exists()
+
+
+def test_goal_reaching_curves_count_the_seeds_that_have_reached_the_goal(tmp_path):
+    from discodance.eval import downstream
+    _finetune_run(tmp_path / "a", "disco-dance", "goal", [0, 1, 2], [-10.0] * 3, env="ant/u",
+                  reached=[1000, None, 3000])
+    steps, reached, n = downstream.goal_curves(tmp_path)[("disco-dance", "ant/u")]
+    assert steps.tolist() == [1000, 2000, 3000] and reached.tolist() == [1, 1, 2] and n == 3
+    assert "| disco-dance | ant/u | 2/3 | 2,000 |" in downstream.goal_table(downstream.goal_curves(tmp_path))

@@ -178,6 +178,9 @@ def cmd_plot(args) -> int:
     from discodance.eval import plots
     from discodance.train.trainer import load_rollouts, open_run, write_figures
 
+    if len(args.run_dirs) == 1 and not (args.run_dirs[0] / CONFIG).exists() and _plot_finetuning(
+            args.run_dirs[0], Path(args.out or args.run_dirs[0])):
+        return 0
     if len(args.run_dirs) == 1 and (args.run_dirs[0] / SWEEP).exists():
         for path in plot_sweep(args.run_dirs[0], Path(args.out or args.run_dirs[0])):
             print(f"wrote {path}")
@@ -199,6 +202,47 @@ def cmd_plot(args) -> int:
                                       title=f"state coverage on {runs[0].cfg.env} (mean ± std over seeds)")
         print(f"wrote {path}")
     return 0
+
+
+def _plot_finetuning(folder: Path, out: Path) -> bool:
+    """The finetuning figures of the runs under ``folder``: the aggregates and performance
+    profiles of the DMC tasks, the goal-reaching curves of the Ant mazes; False if it has none."""
+    from discodance.eval import downstream
+
+    cells = downstream.collect(folder)
+    if not cells:
+        return False
+    out.mkdir(parents=True, exist_ok=True)
+    matrices = downstream.score_matrices(cells)
+    if matrices:
+        path = downstream.aggregate_figure(matrices, out / "finetune-profiles.png")
+        print(f"wrote {path}, {path.with_name(path.stem + '-aggregates.png')}")
+    curves = downstream.goal_curves(folder)
+    if curves:
+        print(f"wrote {downstream.goal_figure(curves, out / 'goal-reaching.png')}")
+    return True
+
+
+def finetune_tables(folder: Path) -> str | None:
+    """The finetuning tables of the runs under ``folder`` as markdown, or None if it has none."""
+    from discodance.eval import downstream
+
+    cells = downstream.collect(folder)
+    if not cells:
+        return None
+    parts = []
+    table = downstream.e2_table(cells)
+    if table:
+        parts += ["Appendix E.2: returns after finetuning (ours: mean ± std [seeds] of the policy mean's final "
+                  "return; paper: 15 seeds, 100k frames after 2M of pretraining)", table]
+        agg = downstream.aggregates_table(downstream.score_matrices(cells))
+        if agg:
+            parts += ["Aggregates over the tasks every row has (rliable, returns / 1,000, stratified-bootstrap 95% "
+                      "intervals)", agg]
+    goal = downstream.goal_table(downstream.goal_curves(folder))
+    if goal:
+        parts += ["Ant goal reaching: seeds whose evaluation came within success_radius of the goal", goal]
+    return "\n\n".join(parts)
 
 
 def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
@@ -310,6 +354,14 @@ def cmd_table(args) -> int:
         raise DiscoDanceError(f"--at must be a positive number of env steps, got {args.at}")
     cells = tables.collect(args.sweep_dir, at=args.at)
     mean_cells = tables.collect(args.sweep_dir, at=args.at, actions="policy-mean")
+    finetuning = finetune_tables(args.sweep_dir)
+    if finetuning:
+        out = Path(args.out or args.sweep_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "finetune.md").write_text(finetuning + "\n")
+        print(f"{finetuning}\n\nwrote {out / 'finetune.md'}")
+        if not cells and not mean_cells:
+            return 0
     if not cells and not mean_cells:
         found = "no evaluations (coverage.csv) below it" if args.at else "no finished runs (no eval.json below it)"
         raise DiscoDanceError(f"{args.sweep_dir} holds {found}")

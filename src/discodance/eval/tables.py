@@ -78,6 +78,8 @@ def collect(sweep_dir: Path, at: int | None = None, actions: str = "sampled") ->
         if not (path.parent / CONFIG).exists():
             continue
         config = json.loads((path.parent / CONFIG).read_text())
+        if config.get("task"):  # a finetuning run: its tables are eval/downstream.py's
+            continue
         if at is None:
             summary = json.loads(path.read_text())
             config = {**config, **_protocol(summary)}
