@@ -4,7 +4,9 @@ Measures, in one process: the fp32 GFLOP/s of a large matrix product (the machin
 reference rate), then the env steps per second of the paper-config training run at each
 requested seed count, after compilation and with a guide in place (so the guide reward
 is computed). The update's share of the matmul rate is its FLOP count (from XLA's cost
-analysis) times the updates per second, over the reference rate.
+analysis) times the updates per second, over the reference rate. Where the time goes: the
+update alone (a compiled scan of updates), the loop without updates (the warm-up's episodes:
+random actions, stepping, replay writes), and a host simulator alone.
 """
 
 from __future__ import annotations
@@ -70,10 +72,25 @@ def measure(env_name: str, method: str, seeds: int, chunks: int, overrides: dict
     elapsed = time.perf_counter() - t0
     steps = float((np.asarray(state.env_steps) - start).mean())
     updates = steps / cfg.update_every
+    loop_only, state = steps_without_updates(engine, state) if engine.warmup_episodes else (None, state)
     return {"seeds": seeds, "steps_per_s": steps / elapsed, "updates_per_s": updates / elapsed,
+            "loop_steps_per_s": loop_only,
             "first_chunk_s": compile_s, "flops_per_update": update_flops(engine, state), "cfg": cfg,
             "update_s": update_seconds(engine, state, seeds),
             "sim_steps_per_s": simulator_steps_per_s(env, seeds) if not env.pure_jax else None}
+
+
+def steps_without_updates(engine: Engine, state):
+    """Env steps per second (per seed) of the training loop without its updates: the warm-up's
+    episodes (uniform random actions, replay writes, the simulator and its host transfers);
+    and the state after them (the warm-up takes its input's buffers)."""
+    state = engine.warmup(state)  # compiled already; once more so the timed call is warm
+    jax.block_until_ready(state)
+    start = np.asarray(state.env_steps).copy()
+    t0 = time.perf_counter()
+    state = engine.warmup(state)
+    jax.block_until_ready(state)
+    return float((np.asarray(state.env_steps) - start).mean()) / (time.perf_counter() - t0), state
 
 
 def update_seconds(engine: Engine, state, seeds: int, reps: int = 50) -> float:
@@ -86,10 +103,12 @@ def update_seconds(engine: Engine, state, seeds: int, reps: int = 50) -> float:
 
     @jax.jit
     def many(state, keys):
-        def body(total, i):
-            agent = learn(state, jax.random.fold_in(keys, i) if seeds == 1 else jax.vmap(jax.random.fold_in, (0, None))(keys, i))[0]
-            return total + sum(jnp.sum(leaf) for leaf in jax.tree.leaves(agent.actor)), None
-        return jax.lax.scan(body, jnp.zeros(()), jnp.arange(reps))[0]
+        # each update starts from the last one's agent and objective, so none of its work is dead
+        # code; the replay stays out of the carry (it is read, not written)
+        def body(carry, i):
+            k = jax.random.fold_in(keys, i) if seeds == 1 else jax.vmap(jax.random.fold_in, (0, None))(keys, i)
+            return learn(state._replace(agent=carry[0], objective=carry[1]), k)[:2], None
+        return jax.lax.scan(body, (state.agent, state.objective), jnp.arange(reps))[0]
 
     jax.block_until_ready(many(state, keys))
     t0 = time.perf_counter()
@@ -127,9 +146,11 @@ def run(env_name: str = "maze/bottleneck", method: str = "disco-dance", seed_cou
               f"paper budget {budget / 1e6:g}M steps: {budget / r['steps_per_s'] / 60:.0f} min")
         update_share = r["updates_per_s"] * r["update_s"]  # of the wall time, the updates' own
         line = f"  the update alone: {r['update_s'] * 1e3:.2f} ms per update of every seed, {100 * update_share:.0f}% of wall time"
+        if r["loop_steps_per_s"]:
+            line += (f"; the loop without updates: {r['loop_steps_per_s']:,.0f} env steps/s per seed, "
+                     f"{100 * r['steps_per_s'] / r['loop_steps_per_s']:.0f}% of wall time")
         if r["sim_steps_per_s"] is not None:
-            line += (f"; the simulator alone: {r['sim_steps_per_s']:,.0f} env steps/s ({seeds} at a time); "
-                     f"outside the update: {100 * (1 - update_share):.0f}% of wall time")
+            line += f"; the simulator alone: {r['sim_steps_per_s']:,.0f} env steps/s ({seeds} at a time)"
         print(line)
         results.append(r)
     if len(results) > 1:
