@@ -105,10 +105,26 @@ def test_a_pretrained_ant_finetunes_to_the_goal_and_scratch_runs_beside_it(tmp_p
     assert "reached the goal: 2/2" in capsys.readouterr().out
 
 
+@pytest.mark.slow
+def test_aps_finetunes_the_skill_its_features_regress_the_task_reward_on(tmp_path, capsys):
+    pre = tmp_path / "pre"
+    settings = {**PRETRAIN, "skills": 2, "max_skills": 2}
+    assert main(["train", "--env", "ant/u", "--method", "aps", "--seeds", "2", "--steps", "600", "--out", str(pre),
+                 "--no-progress", *set_args(settings)]) == 0, capsys.readouterr().err
+    assert main(["finetune", "--from", str(pre), "--task", "goal", "--steps", "600", "--out", str(tmp_path / "ft"),
+                 "--no-progress", *set_args(FINETUNE)]) == 0, capsys.readouterr().err
+    chosen = np.array(json.loads((tmp_path / "ft" / "selection.json").read_text())["chosen"])
+    assert chosen.shape == (2, 5)  # APS's skill dimension on the Ant mazes, one per seed
+    np.testing.assert_allclose(np.linalg.norm(chosen, axis=-1), 1.0, rtol=1e-5)
+    assert not np.allclose(chosen[0], chosen[1])  # each seed's own regression
+    summary = json.loads((tmp_path / "ft" / "eval.json").read_text())
+    assert summary["init"] == "pretrained" and all(-50 <= r <= 0 for r in summary["return"])
+
+
 @pytest.mark.parametrize("task,message", [("cheetah_run", "does not follow from a run on ant/u"),
                                           ("goal", "is not supported yet")])
 def test_a_task_the_pretrained_run_cannot_serve_is_refused(tmp_path, capsys, task, message):
-    method = "diayn" if task != "goal" else "aps"
+    method = "diayn" if task != "goal" else "upside"
     (tmp_path / "pre").mkdir()
     from discodance.presets import resolve
     (tmp_path / "pre" / "config.json").write_text(resolve("ant/u", method).to_json())

@@ -60,6 +60,8 @@ class Aps:
         return ({"params": params, "opt": opt_state, "moments": moments}, Reward(skill=exploit, explore=explore),
                 {"aps_loss": loss_value})
 
-    def features_of(self, state, obs):
-        """phi(s), for inferring a task's skill by least squares downstream."""
-        return nets.mlp_apply(state["params"], self.features(obs))
+    def unit_features(self, state, x):
+        """phi / ||phi|| of ``x``, already the objective's input (``features(obs)``, the
+        evaluation's positions): the regressors of a task's skill downstream (r ~ w^T phi)."""
+        phi = nets.mlp_apply(state["params"], x)
+        return phi / jnp.maximum(jnp.linalg.norm(phi, axis=-1, keepdims=True), 1e-8)

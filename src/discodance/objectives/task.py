@@ -20,6 +20,10 @@ class TaskReward:
     def __init__(self, pretrained):
         self.discrete = pretrained.discrete
         self.skill_dim = getattr(pretrained, "skill_dim", 1)
+        self.pretrained = pretrained  # its prior over continuous skills draws APS's regression episodes
+
+    def sample_skill(self, key):
+        return self.pretrained.sample_skill(key)
 
     def init(self, key) -> dict:
         return {}

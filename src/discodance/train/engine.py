@@ -180,22 +180,20 @@ class Pieces:
 
     def rollouts(self, actor, skill_of, key, deterministic: bool):
         """One episode per entry of ``skill_of`` from fresh resets: positions (N, T+1, d),
-        the final environment states and the returns (N,) of the task reward (0 in pretraining)."""
+        the final environment states and the task reward of every step (N, T) (0 in pretraining)."""
         env = self.env
         k_reset, k_steps = jax.random.split(key)
         states = jax.vmap(env.reset)(jax.random.split(k_reset, skill_of.shape[0]))
 
-        def step(carry, k):
-            es, ret = carry
+        def step(es, k):
             keys = jax.random.split(k, skill_of.shape[0])
             a = jax.vmap(lambda o, z, kk: sac.act(actor, o, z, kk, self.r, deterministic))(es.obs, skill_of, keys)
             es = jax.vmap(env.step)(es, a)
-            return (es, ret + es.reward), env.position(es.obs)
+            return es, (env.position(es.obs), es.reward)
 
-        zero = jnp.zeros(skill_of.shape[0], jnp.float32)
-        (final, returns), path = jax.lax.scan(step, (states, zero), jax.random.split(k_steps, self.T))
+        final, (path, rewards) = jax.lax.scan(step, states, jax.random.split(k_steps, self.T))
         positions = jnp.concatenate([env.position(states.obs)[None], path], 0)
-        return jnp.swapaxes(positions, 0, 1), final, returns
+        return jnp.swapaxes(positions, 0, 1), final, rewards.T
 
     def eval_skills(self):
         """The skills every evaluation rolls out, ``eval_episodes`` times each: every slot, or
@@ -227,7 +225,7 @@ class SkillSetLoop:
         p, cfg = self.p, self.p.cfg
         live = state.env_steps < state.budget
         key, k_reset, k_skill, k_steps, k_rest, k_walk = jax.random.split(state.key, 6)
-        z = self._sample_skill(k_skill, state.skills)
+        z = self._sample_skill(k_skill, state)
         env_state, agent, objective, replay, sums, n_updates = p.segment(
             state, p.env.reset(k_reset), z, p.T, (k_steps, k_rest), live, random_actions, learn)
 
@@ -251,10 +249,10 @@ class SkillSetLoop:
         return (state._replace(agent=agent, objective=objective, skills=skills, guide=guide, replay=replay, key=key,
                                env_steps=env_steps, updates=updates, episodes=episodes), (sums, n_updates * live))
 
-    def _sample_skill(self, key, skills):
+    def _sample_skill(self, key, state: TrainState):
         """The episode's skill: a slot of the skill set, or a continuous skill vector."""
         if self.p.discrete:
-            return sk.sample_skill(key, skills, self.p.cfg.priority, self.p.cfg.priority_floor)
+            return sk.sample_skill(key, state.skills, self.p.cfg.priority, self.p.cfg.priority_floor)
         return self.p.objective.sample_skill(key)
 
     # ------------------------------------------------------------------ growth and guide
@@ -340,21 +338,46 @@ class SkillSetLoop:
 
 
 class TaskLoop(SkillSetLoop):
-    """Finetuning on a task's reward (docs/finetuning.md): the skill set holds one skill, the one
-    chosen, and an evaluation is that skill's returns."""
+    """Finetuning on a task's reward (docs/finetuning.md): one skill throughout, the one chosen
+    (a slot, the skill set's one active slot; or a continuous skill vector, kept in the state's
+    ``method_state``), and an evaluation is that skill's returns."""
+
+    def init(self, key) -> TrainState:
+        state = self.p.init_state(key)
+        return state if self.p.discrete else state._replace(method_state=jnp.zeros(self.p.skill_dim, jnp.float32))
+
+    def finetuned_skill(self, state: TrainState):
+        return jnp.argmax(state.skills.active) if self.p.discrete else state.method_state
+
+    def _sample_skill(self, key, state: TrainState):
+        return self.finetuned_skill(state)
 
     def evaluate(self, state: TrainState, key, deterministic: bool):
         """``eval_episodes`` rollouts of the finetuned skill: positions (E, T+1, d), returns (E,)."""
-        skill_of = jnp.full((self.p.cfg.eval_episodes,), jnp.argmax(state.skills.active))
-        positions, _, returns = self.p.rollouts(state.agent.actor, skill_of, key, deterministic)
-        return {"positions": positions, "returns": returns}
+        skill = self.finetuned_skill(state)
+        skill_of = jnp.broadcast_to(skill, (self.p.cfg.eval_episodes,) + skill.shape)
+        positions, _, rewards = self.p.rollouts(state.agent.actor, skill_of, key, deterministic)
+        return {"positions": positions, "returns": rewards.sum(-1)}
 
     def skill_returns(self, state: TrainState, key):
-        """Each skill slot's mean task return over ``select_episodes`` policy-mean rollouts (K,)."""
+        """Discrete skills: each slot's mean task return over ``select_episodes`` policy-mean
+        rollouts (K,). Continuous skills: the positions (N, T+1, d) and rewards (N, T) of
+        episodes of skills from the prior, enough for APS's 4,096 transitions (URLB), whose
+        regression infers the task's skill."""
         p = self.p
-        skill_of = jnp.repeat(jnp.arange(p.capacity), p.cfg.select_episodes)
-        _, _, returns = p.rollouts(state.agent.actor, skill_of, key, deterministic=True)
-        return returns.reshape(p.capacity, p.cfg.select_episodes).mean(-1)
+        if p.discrete:
+            skill_of = jnp.repeat(jnp.arange(p.capacity), p.cfg.select_episodes)
+            _, _, rewards = p.rollouts(state.agent.actor, skill_of, key, deterministic=True)
+            return rewards.sum(-1).reshape(p.capacity, p.cfg.select_episodes).mean(-1)
+        k_skills, k_roll = jax.random.split(key)
+        n = -(-REGRESSION_STEPS // p.T)
+        skill_of = jax.vmap(p.objective.sample_skill)(jax.random.split(k_skills, n))
+        positions, _, rewards = p.rollouts(state.agent.actor, skill_of, k_roll, deterministic=False)
+        return positions, rewards
+
+
+# Transitions behind APS's least-squares task inference (URLB's num_init_steps).
+REGRESSION_STEPS = 4096
 
 
 # The evaluation protocols every evaluation runs, with the same resets (docs/coverage.md): each

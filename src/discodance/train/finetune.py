@@ -12,7 +12,10 @@ pretrained run it starts from (``init_from``; empty: SCRATCH). It is made by ``s
 4. the run trains the kept skill on the task reward alone (``objectives/task.py``), evaluating
    its returns every ``eval_every`` steps (``returns.csv``) and at the end (``eval.json``).
 
-SCRATCH runs the same networks from their fresh initialisation, with skill 0.
+Continuous skills (APS) take, instead of 3, the skill inferred by least squares of the task's
+reward on the pretrained features over 4,096 transitions of skills from the prior (URLB).
+SCRATCH runs the same networks from their fresh initialisation, with skill 0 (or, for
+continuous skills, one from the prior).
 Seed i of a finetuning run starts from seed i of the pretrained run. The run resumes like any
 other (``discodance train --resume``); the pretrained run is read only when the run starts.
 """
@@ -56,9 +59,9 @@ def finetune_config(pretrained: Config, task: str, init_from: str, steps: int | 
             "finetuning needs a pretraining on an Ant maze or a DMC domain"
         raise ConfigError(f"task {task!r} does not follow from a run on {pretrained.env}; {hint}")
     method = methods.get(pretrained.method)
-    if not (method.discrete and method.one_policy_per_skill) or type(method).make_loop is not methods.Method.make_loop:
-        raise ConfigError(f"finetuning {pretrained.method} is not supported yet: its skills are not discrete slots of "
-                          f"one policy (APS's skill inference and UPSIDE's leaf finetuning are to come)")
+    if not method.one_policy_per_skill or type(method).make_loop is not methods.Method.make_loop:
+        raise ConfigError(f"finetuning {pretrained.method} is not supported yet: its skills are not skills of one "
+                          f"policy (UPSIDE's leaf finetuning, its ancestors frozen, is to come)")
     values = {**pretrained.to_dict(), "env": f"dmc/{task}" if family == "dmc" else pretrained.env, "task": task,
               "init_from": init_from, "steps": steps or BUDGET[family], "guide": False, "grow": False,
               "priority": "uniform", "stall_steps": 0, "efficient_walk": False, "variant": pretrained.variant,
@@ -107,18 +110,24 @@ def start(from_dir, task: str, out, steps: int | None = None, scratch: bool = Fa
         selection = {"snapshot_format": SNAPSHOT_FORMAT, "task": task, "init_from": cfg.init_from,
                      "init_critic": cfg.init_critic,
                      "pretrained_steps": None, "seeds": run.seeds}
-        if scratch:
-            chosen = np.zeros(cfg.seeds, int)
-        else:
+        discrete = run.engine.pieces.discrete
+        if not scratch:
             state = state._replace(agent=transplant(state.agent, pre_state.agent, cfg.init_critic))
-            returns = np.asarray(run.engine.skill_returns(state, seed_keys(cfg, _SELECT)))
-            returns = np.where(np.asarray(pre_state.skills.active), returns, -np.inf)
-            chosen = returns.argmax(-1)
-            selection.update(pretrained_steps=[int(s) for s in np.asarray(pre_state.env_steps)],
-                             returns=[[None if not np.isfinite(r) else round(float(r), 4) for r in row]
-                                      for row in returns])
-        selection["chosen"] = [int(c) for c in chosen]
-        state = state._replace(skills=only_skill(state.skills, chosen))
+            selection["pretrained_steps"] = [int(s) for s in np.asarray(pre_state.env_steps)]
+        if discrete:
+            chosen = np.zeros(cfg.seeds, int)
+            if not scratch:  # the skill of the highest task return
+                returns = np.asarray(run.engine.skill_returns(state, seed_keys(cfg, _SELECT)))
+                returns = np.where(np.asarray(pre_state.skills.active), returns, -np.inf)
+                chosen = returns.argmax(-1)
+                selection["returns"] = [[None if not np.isfinite(r) else round(float(r), 4) for r in row]
+                                        for row in returns]
+            selection["chosen"] = [int(c) for c in chosen]
+            state = state._replace(skills=only_skill(state.skills, chosen))
+        else:  # APS: the skill inferred by least squares of the task reward on the features
+            skill = infer_skill(run, pretrained, pre_state if not scratch else None, state)
+            selection["chosen"] = [[round(float(v), 6) for v in w] for w in skill]
+            state = state._replace(method_state=jnp.asarray(skill, jnp.float32))
         rundir.write_json(run.dir / SELECTION, selection)
         if run.engine.warmup_episodes:
             state = run.engine.warmup(state)
@@ -129,6 +138,25 @@ def start(from_dir, task: str, out, steps: int | None = None, scratch: bool = Fa
                                            "next_checkpoint": cfg.checkpoint_every})
     trainer.log = RunLog(run.dir, run.seeds)
     return trainer
+
+
+def infer_skill(run: Run, pretrained: Run, pre_state, state) -> np.ndarray:
+    """(seeds, d) unit skills: for a pretrained APS, w = argmin ||phi w - r|| over 4,096
+    transitions of prior skills in the task (phi its unit features of s'), normalised; for
+    SCRATCH (``pre_state`` None), a skill from the prior."""
+    from discodance.objectives.rewards import least_squares_task
+    keys = seed_keys(run.cfg, _SELECT)
+    if pre_state is None:
+        sample = run.engine.pieces.objective.sample_skill
+        return np.stack([np.asarray(sample(k)) for k in keys])
+    positions, rewards = run.engine.skill_returns(state, keys)  # (seeds, N, T+1, d), (seeds, N, T)
+    aps = pretrained.engine.pieces.objective
+    skills = []
+    for i in range(run.cfg.seeds):
+        objective = jax.tree.map(lambda x: x[i], pre_state.objective)
+        phi = aps.unit_features(objective, positions[i, :, 1:])
+        skills.append(np.asarray(least_squares_task(phi.reshape(-1, phi.shape[-1]), rewards[i].reshape(-1))))
+    return np.stack(skills)
 
 
 def evaluate_task(run: Run, state, chunk: int) -> dict:
