@@ -254,6 +254,22 @@ def test_table_cells_means_bold_and_marks(tmp_path):
     assert "\\textbf{80.0 $\\pm$ 10.0} [3]" in tables.table2(cells, latex=True)
 
 
+def test_the_ant_tables_name_the_cpu_preset_and_mark_its_budget(tmp_path):
+    cpu = {"hidden_dim": 128, "batch_size": 128, "replay_size": 300_000, "eval_every": 50_000}
+    fake_run(tmp_path, "ant/pi", "disco-dance", "cpu", [20.0, 24.0], 300_000, **cpu)
+    fake_run(tmp_path, "ant/pi", "lsd-disco", "cpu", [30.0, 30.0, 33.0], 300_000, **cpu)
+    fake_run(tmp_path, "ant/u", "diayn", "cpu", [40.0], 300_000, **cpu)
+    cells = tables.collect(tmp_path)
+    t1b = tables.table1b(cells)
+    row = {line.split(" | ")[0].strip("| "): line for line in t1b.splitlines()[2:]}
+    assert "**22.0 ± 2.8**† [2, 300k]" in row["DISCO-DANCE (cpu preset)"] and "39.0 ± 4.8" in row["DISCO-DANCE (cpu preset)"]
+    assert "**40.0 ± 0.0**† [1, 300k]" in row["DIAYN (cpu preset)"] and "SMM (cpu preset)" not in row  # no SMM runs
+    t3 = tables.table3(cells)
+    assert "LSD + r_guide (cpu preset) | **31.0 ± 1.7**† [3, 300k] | 45.8 ± 3.3" in t3
+    assert "DIAYN (cpu preset)" not in t3  # its only run is on U
+    assert tables.others(cells) is None and tables.table1b({}) is None
+
+
 def test_table_keeps_runs_with_changed_settings_out_of_the_preset_cell(tmp_path):
     fake_run(tmp_path, "maze/s", "disco-dance", "", [60.0, 62.0], 2_000_000, skills=10)  # the preset's value
     fake_run(tmp_path, "maze/s", "disco-dance", "", [80.0, 90.0], 2_000_000, first_seed=5, skills=20)

@@ -370,6 +370,8 @@ def cmd_table(args) -> int:
     written = []
     for name, make, title in (("table1", tables.table1, "Table 1(a): state coverage on the 2D mazes"),
                               ("table2", tables.table2, "Table 2: DISCO-DANCE's components on Bottleneck"),
+                              ("table1b", tables.table1b, "Table 1(b): state coverage on the Ant mazes"),
+                              ("table3", tables.table3, "Table 3: r_skill with and without the guide on Ant Π"),
                               ("others", tables.others, "Runs neither paper table shows (variants, changed "
                                                         "settings, other mazes)")):
         table = make(cells, mean_cells=mean_cells)

@@ -24,8 +24,25 @@ TABLE2 = {"disco-dance": (86.30, 17.01), "disco-dance+no-guide-coef": (76.75, 13
 TABLE2_ROWS = {"disco-dance": "DISCO-DANCE", "disco-dance+no-guide-coef": "DISCO-DANCE w/o guide coef",
                "disco-dance+no-random-walk": "DISCO-DANCE w/o random walk", "diayn": "DIAYN (no exploration reward)"}
 
+# Table 1(b): state coverage (buckets visited out of 100) on the Ant mazes, 10 seeds.
+TABLE1B = {
+    "diayn": {"ant/empty": (72.70, 10.95), "ant/u": (46.80, 8.41), "ant/pi": (22.50, 3.34)},
+    "smm": {"ant/empty": (99.50, 0.84), "ant/u": (58.90, 8.23), "ant/pi": (25.40, 4.97)},
+    "aps": {"ant/empty": (83.10, 24.80), "ant/u": (59.60, 5.85), "ant/pi": (26.30, 7.68)},
+    "disdain": {"ant/empty": (70.10, 4.97), "ant/u": (45.80, 4.98), "ant/pi": (22.90, 2.88)},
+    "upside": {"ant/empty": (74.50, 6.22), "ant/u": (63.60, 11.58), "ant/pi": (29.90, 2.42)},
+    "disco-dance": {"ant/empty": (98.90, 1.85), "ant/u": (68.30, 4.47), "ant/pi": (39.00, 4.85)},
+}
+ANT_MAZES = ("ant/empty", "ant/u", "ant/pi")
+# Table 3: r_skill with and without the guide reward on Ant Pi (its LSD stds, 3.34 both, equal
+# DIAYN's: possibly a copy error, reference/results.md).
+TABLE3 = {"diayn": (22.50, 3.34), "disco-dance": (39.00, 4.85), "lsd": (38.80, 3.34), "lsd-disco": (45.80, 3.34)}
+TABLE3_ROWS = {"diayn": "DIAYN", "disco-dance": "DIAYN + r_guide (DISCO-DANCE)", "lsd": "LSD",
+               "lsd-disco": "LSD + r_guide"}
+
 # The budgets behind them (Appendix D.3), env steps per seed; and the paper's seed count.
-BUDGET = {"empty": 2_000_000, "y": 2_000_000, "w": 2_000_000, "s": 2_000_000, "bottleneck": 5_000_000}
+BUDGET = {"empty": 2_000_000, "y": 2_000_000, "w": 2_000_000, "s": 2_000_000, "bottleneck": 5_000_000,
+          "ant/empty": 5_000_000, "ant/u": 5_000_000, "ant/pi": 5_000_000}
 SEEDS = 10
 NAMES = {"diayn": "DIAYN", "smm": "SMM", "aps": "APS", "disdain": "DISDAIN", "upside": "UPSIDE",
          "disco-dance": "DISCO-DANCE", "lsd": "LSD", "lsd-disco": "LSD + guide"}

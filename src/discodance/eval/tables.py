@@ -220,7 +220,7 @@ def note(at: int | None = None) -> str:
 
 NOTE = ("Mean ± sample std over seeds of the final state coverage (%), every skill rolled out for the "
         "environment's episode length from a fresh reset, its actions sampled (ours) or the policy's mean "
-        "(ours, policy mean); [n] seeds; bold: best sampled mean of the column; † fewer env steps than the paper's budget (2M on the 5x5 mazes, 5M on Bottleneck), the "
+        "(ours, policy mean); [n] seeds; bold: best sampled mean of the column; † fewer env steps than the paper's budget (2M on the 5x5 mazes, 5M on Bottleneck and the Ant mazes), the "
         "cell's env steps per seed given after its seed count (fewest–most where its seeds differ); – no runs. "
         "The paper reports 10 seeds.")
 
@@ -252,10 +252,47 @@ def table2(cells, latex: bool = False, mean_cells: dict | None = None) -> str:
                   lambda r, c: paper.TABLE2.get(r.removesuffix(OLD_RULE)), latex, mean_cells)
 
 
+# The CPU-sized preset of the Ant and DMC runs (presets.VARIANTS["cpu"]): its rows are named as such.
+CPU = "+cpu"
+
+
+def _ant_rows(cells, methods, names, mazes) -> dict:
+    """Each method's row at the paper's preset, and at the cpu preset where it has runs on ``mazes``."""
+    labels = {label for maze, label in cells if maze in mazes}
+    rows = {}
+    for m in methods:
+        rows[m] = names[m]
+        if m + CPU in labels:
+            rows[m + CPU] = f"{names[m]} (cpu preset)"
+    return rows
+
+
+def table1b(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
+    """Table 1(b), the Ant mazes: the paper's preset's rows and the cpu preset's, each beside the
+    paper's number; None without Ant runs."""
+    if not any(maze in paper.ANT_MAZES for maze, _ in cells):
+        return None
+    rows = _ant_rows(cells, paper.TABLE1_METHODS, paper.NAMES, paper.ANT_MAZES)
+    return render(cells, rows, {m: "Ant " + m.partition("/")[2].capitalize().replace("Pi", "Π")
+                                for m in paper.ANT_MAZES},
+                  lambda r, c: paper.TABLE1B.get(r.removesuffix(CPU), {}).get(c), latex, mean_cells)
+
+
+def table3(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
+    """Table 3: DIAYN and LSD with and without the guide reward on Ant Π; None without its runs."""
+    if not any(maze == "ant/pi" and label.removesuffix(CPU) in paper.TABLE3 for maze, label in cells):
+        return None
+    rows = _ant_rows(cells, paper.TABLE3_ROWS, paper.TABLE3_ROWS, ("ant/pi",))
+    return render(cells, rows, {"ant/pi": "Ant Π"}, lambda r, c: paper.TABLE3.get(r.removesuffix(CPU)), latex,
+                  mean_cells)
+
+
 def _in_paper_tables(maze: str, label: str) -> bool:
     base = label.removesuffix(OLD_RULE)
+    ant = label.removesuffix(CPU)
     return (maze in paper.TABLE1_MAZES and (label in paper.TABLE1_METHODS or base == "disco-dance")) or \
-        (maze == "bottleneck" and base in paper.TABLE2_ROWS)
+        (maze == "bottleneck" and base in paper.TABLE2_ROWS) or \
+        (maze in paper.ANT_MAZES and ant in paper.TABLE1_METHODS) or (maze == "ant/pi" and ant in paper.TABLE3)
 
 
 def others(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
