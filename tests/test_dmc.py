@@ -147,3 +147,19 @@ def test_skill_frames_render_each_skill_off_screen(cheetah):
     assert frames.shape == (2, 3, 24, 32, 3) and frames.dtype == np.uint8
     assert frames.std() > 1  # an image, not a blank
     assert not np.array_equal(frames[0, 0], frames[0, 2])  # the cheetah moved between the frames
+
+
+def test_a_finetuning_environment_carries_its_tasks_reward_and_pretraining_none():
+    import jax
+    import jax.numpy as jnp
+    task = envs.make("dmc/quadruped_stand", task="quadruped_stand")
+    state = task.step(task.reset(jax.random.PRNGKey(3)), jnp.zeros(12))
+    sim_state = np.ascontiguousarray(np.asarray(state.sim)).view(np.float64)[None]
+    expected = task.sim.reward(sim_state)[0]
+    assert 0 < float(state.reward) <= 1 and float(state.reward) == pytest.approx(expected, rel=1e-6)
+    pretraining = envs.make("dmc/quadruped_stand")
+    assert float(pretraining.step(pretraining.reset(jax.random.PRNGKey(3)), jnp.zeros(12)).reward) == 0.0
+    with pytest.raises(Exception, match="is not a task of dmc/quadruped_stand: it has its own task"):
+        envs.make("dmc/quadruped_stand", task="quadruped_walk")
+    assert envs.tasks_of("dmc/quadruped_walk") == ("quadruped_stand", "quadruped_walk", "quadruped_run",
+                                                   "quadruped_jump")
