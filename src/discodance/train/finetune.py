@@ -179,8 +179,11 @@ def evaluate_task(run: Run, state, chunk: int) -> dict:
 class FinetuneTrainer(Trainer):
     """The training loop of a finetuning run: its evaluations are the task's returns."""
 
+    def _evaluate(self) -> dict:
+        return evaluate_task(self.run, self.state, self.chunk)
+
     def _evaluate_and_log(self) -> dict:
-        result = evaluate_task(self.run, self.state, self.chunk)
+        result = self._evaluate()
         steps = self.env_steps
         rows = []
         for i, seed in enumerate(self.run.seeds):
@@ -197,9 +200,7 @@ class FinetuneTrainer(Trainer):
         return result
 
     def final_evaluation(self) -> dict:
-        """eval.json from the evaluation of the last chunk (made by the loop at the budget)."""
-        chunk, result = getattr(self, "_last_eval", (None, None))
-        return write_finetune_eval(self.run, self.state, result if chunk == self.chunk else self._evaluate_and_log())
+        return write_finetune_eval(self.run, self.state, self._final_result())
 
 
 def write_finetune_eval(run: Run, state, result: dict) -> dict:

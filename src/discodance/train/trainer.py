@@ -283,11 +283,20 @@ class Trainer:
                     f"training diverged: {name} is {values[bad][0]} for seed {seed} in chunk {self.chunk}; "
                     f"{kept}. Lower the learning rate (--set lr=...) and start again, or resume to retry.")
 
+    def _evaluate(self) -> dict:
+        return evaluate(self.run, self.state, self.chunk)
+
     def _evaluate_and_log(self) -> dict:
-        result = evaluate(self.run, self.state, self.chunk)
+        result = self._evaluate()
         self.log.coverage(self.chunk, self.env_steps, result["coverage"], result["buckets"], result["reachable"])
-        self.last_coverage = result["coverage"]
+        self.last_coverage, self._last_eval = result["coverage"], (self.chunk, result)
         return result
+
+    def _final_result(self) -> dict:
+        """The evaluation of the last chunk: the loop's own at the budget (its keys depend on the
+        chunk alone, so evaluating again would repeat it), else a fresh one (a run resumed done)."""
+        chunk, result = getattr(self, "_last_eval", (None, None))
+        return result if chunk == self.chunk else self._evaluate()
 
     def save(self) -> None:
         steps = [int(s) for s in self.env_steps]
@@ -297,7 +306,7 @@ class Trainer:
         self.last_checkpoint_steps, self.saved_chunk = steps, self.chunk
 
     def final_evaluation(self) -> dict:
-        return write_eval(self.run, self.state, evaluate(self.run, self.state, self.chunk))
+        return write_eval(self.run, self.state, self._final_result())
 
 
 def write_eval(run: Run, state, result: dict, out: Path | None = None) -> dict:
