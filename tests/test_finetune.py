@@ -103,6 +103,9 @@ def test_a_pretrained_ant_finetunes_to_the_goal_and_scratch_runs_beside_it(tmp_p
     scratch = json.loads((tmp_path / "scratch" / "eval.json").read_text())
     assert scratch["init"] == "scratch" and scratch["skill"] == [0, 0]
     assert "reached the goal: 2/2" in capsys.readouterr().out
+    for command in ("eval", "plot"):  # a finetuning run has returns, not coverage
+        assert main([command, str(tmp_path / "ft")]) == 2
+        assert "is a finetuning run" in capsys.readouterr().err
 
 
 @pytest.mark.slow

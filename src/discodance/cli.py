@@ -157,6 +157,7 @@ def cmd_eval(args) -> int:
     out = args.run_dir if args.out is None else args.out
     if out.exists() and not out.is_dir():
         raise DiscoDanceError(f"--out {out} is a file; give a folder for its eval.json and rollouts.npz")
+    _refuse_finetuning(args.run_dir, "eval")
     run = open_run(args.run_dir, lock=args.out is None)  # writing the run's own result: no training beside it
     try:
         if args.episodes or args.deterministic:
@@ -185,6 +186,8 @@ def cmd_plot(args) -> int:
         for path in plot_sweep(args.run_dirs[0], Path(args.out or args.run_dirs[0])):
             print(f"wrote {path}")
         return 0
+    for d in args.run_dirs:
+        _refuse_finetuning(d, "plot")
     runs = [open_run(d) for d in args.run_dirs]
     if len(runs) > 1 and not args.out:
         raise DiscoDanceError("comparing several runs needs --out FOLDER for the joint coverage curve")
@@ -202,6 +205,16 @@ def cmd_plot(args) -> int:
                                       title=f"state coverage on {runs[0].cfg.env} (mean ± std over seeds)")
         print(f"wrote {path}")
     return 0
+
+
+def _refuse_finetuning(run_dir: Path, command: str) -> None:
+    """A finetuning run has returns, not coverage: point ``eval`` and ``plot`` to what it has."""
+    from discodance.train.trainer import read_config
+    if (Path(run_dir) / CONFIG).exists() and read_config(run_dir).task:
+        raise DiscoDanceError(f"{run_dir} is a finetuning run: its evaluations are in its returns.csv and eval.json "
+                              f"(`discodance train --resume {run_dir}` continues it); `discodance {command}` is for "
+                              f"pretraining runs, and `discodance table` / `plot` on the folder above it draws "
+                              f"the finetuning tables and figures")
 
 
 def _plot_finetuning(folder: Path, out: Path) -> bool:
