@@ -178,17 +178,20 @@ class Pieces:
         _, points = jax.lax.scan(step, env_state, jax.random.split(key, max(self.R, 1)))
         return points[: self.R] if self.R > 0 else points
 
-    def rollouts(self, actor, skill_of, key, deterministic: bool):
+    def rollouts(self, actor, skill_of, key, deterministic: bool, used=None):
         """One episode per entry of ``skill_of`` from fresh resets: positions (N, T+1, d),
-        the final environment states and the task reward of every step (N, T) (0 in pretraining)."""
+        the final environment states and the task reward of every step (N, T) (0 in pretraining).
+        ``used`` (N,) bool: the rollouts whose result counts; a host simulator does not step the
+        others (they stay at their reset), a pure-JAX environment steps them all."""
         env = self.env
         k_reset, k_steps = jax.random.split(key)
         states = jax.vmap(env.reset)(jax.random.split(k_reset, skill_of.shape[0]))
+        hold = used is not None and not env.pure_jax
 
         def step(es, k):
             keys = jax.random.split(k, skill_of.shape[0])
             a = jax.vmap(lambda o, z, kk: sac.act(actor, o, z, kk, self.r, deterministic))(es.obs, skill_of, keys)
-            es = jax.vmap(env.step)(es, a)
+            es = jax.vmap(env.step)(es, a, used) if hold else jax.vmap(env.step)(es, a)
             return es, (env.position(es.obs), es.reward)
 
         final, (path, rewards) = jax.lax.scan(step, states, jax.random.split(k_steps, self.T))
@@ -318,7 +321,8 @@ class SkillSetLoop:
         p = self.p
         skill_of = jnp.repeat(jnp.arange(p.capacity), p.cfg.walk_repeats)
         k_roll, k_walk = jax.random.split(key)
-        _, final, _ = p.rollouts(state.agent.actor, skill_of, k_roll, deterministic=False)
+        _, final, _ = p.rollouts(state.agent.actor, skill_of, k_roll, deterministic=False,
+                                 used=state.skills.active[skill_of])
         if p.R > 0:
             points = jax.vmap(p.random_walk)(final, jax.random.split(k_walk, skill_of.shape[0]))
         else:
@@ -333,7 +337,9 @@ class SkillSetLoop:
         """``eval_episodes`` rollouts of every skill, with sampled actions or (``deterministic``)
         the policy's mean: positions (K, E, T+1, d)."""
         p = self.p
-        positions, _, _ = p.rollouts(state.agent.actor, p.eval_skills(), key, deterministic)
+        skill_of = p.eval_skills()
+        used = state.skills.active[skill_of] if p.discrete else None  # (continuous skills: every rollout)
+        positions, _, _ = p.rollouts(state.agent.actor, skill_of, key, deterministic, used=used)
         return positions.reshape(p.capacity, p.cfg.eval_episodes, p.T + 1, -1)
 
 
