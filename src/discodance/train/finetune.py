@@ -52,7 +52,7 @@ def finetune_config(pretrained: Config, task: str, init_from: str, steps: int | 
                     overrides: dict | None = None) -> Config:
     """The finetuning run's config: the pretrained run's networks and SAC settings, the task's
     environment, one skill without guidance or growth."""
-    family, _, rest = pretrained.env.partition("/")
+    family = pretrained.env.partition("/")[0]
     known = envs.tasks_of(pretrained.env)
     if task not in known:
         hint = f"{pretrained.env}'s tasks: {', '.join(known)}" if known else \
@@ -71,11 +71,10 @@ def finetune_config(pretrained: Config, task: str, init_from: str, steps: int | 
 
 def check_snapshot(pretrained: Run, cfg: Config, env) -> None:
     """Refuse a pretrained run whose networks the finetuning run's environment cannot take."""
-    have = {"obs_dim": pretrained.env.obs_dim, "action_dim": pretrained.env.action_dim}
-    need = {"obs_dim": env.obs_dim, "action_dim": env.action_dim}
-    have.update(hidden_dim=pretrained.cfg.hidden_dim, max_skills=pretrained.cfg.max_skills)
-    need.update(hidden_dim=cfg.hidden_dim, max_skills=cfg.max_skills)
-    mismatch = [f"{k} {have[k]} (pretrained) vs {need[k]}" for k in have if have[k] != need[k]]
+    have = (pretrained.env.obs_dim, pretrained.env.action_dim, pretrained.cfg.hidden_dim, pretrained.cfg.max_skills)
+    need = (env.obs_dim, env.action_dim, cfg.hidden_dim, cfg.max_skills)
+    mismatch = [f"{k} {a} (pretrained) vs {b}" for k, a, b in zip(("obs_dim", "action_dim", "hidden_dim", "max_skills"),
+                                                                   have, need) if a != b]
     if mismatch:
         raise ConfigError(f"{pretrained.dir}'s networks do not fit a finetuning on {cfg.env}: {', '.join(mismatch)}; "
                           f"finetune a run pretrained on the task's own domain, with its network settings")
@@ -108,8 +107,7 @@ def start(from_dir, task: str, out, steps: int | None = None, scratch: bool = Fa
     try:
         state = run.engine.init(run.keys(_INIT), budgets(cfg))
         selection = {"snapshot_format": SNAPSHOT_FORMAT, "task": task, "init_from": cfg.init_from,
-                     "init_critic": cfg.init_critic,
-                     "pretrained_steps": None, "seeds": run.seeds}
+                     "init_critic": cfg.init_critic, "pretrained_steps": None, "seeds": run.seeds}
         discrete = run.engine.pieces.discrete
         if not scratch:
             state = state._replace(agent=transplant(state.agent, pre_state.agent, cfg.init_critic))
@@ -167,7 +165,7 @@ def evaluate_task(run: Run, state, chunk: int) -> dict:
     out = {}
     for name, result in evaluated.items():
         returns = np.asarray(result["returns"])  # (seeds, E)
-        entry = {"return": returns.mean(-1), "returns": returns}
+        entry = {"return": returns.mean(-1)}
         if hasattr(sim, "goal_distance"):
             closest = sim.goal_distance(np.asarray(result["positions"], np.float64)).min(-1)  # (seeds, E)
             entry["success"] = (closest <= run.cfg.success_radius).any(-1)
