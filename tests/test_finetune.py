@@ -124,15 +124,83 @@ def test_aps_finetunes_the_skill_its_features_regress_the_task_reward_on(tmp_pat
     assert summary["init"] == "pretrained" and all(-50 <= r <= 0 for r in summary["return"])
 
 
-@pytest.mark.parametrize("task,message", [("cheetah_run", "does not follow from a run on ant/u"),
-                                          ("goal", "is not supported yet")])
-def test_a_task_the_pretrained_run_cannot_serve_is_refused(tmp_path, capsys, task, message):
-    method = "diayn" if task != "goal" else "upside"
+def test_a_task_the_pretrained_run_cannot_serve_is_refused(tmp_path, capsys):
     (tmp_path / "pre").mkdir()
     from discodance.presets import resolve
-    (tmp_path / "pre" / "config.json").write_text(resolve("ant/u", method).to_json())
-    assert main(["finetune", "--from", str(tmp_path / "pre"), "--task", task, "--out", str(tmp_path / "ft")]) == 2
-    assert message in capsys.readouterr().err and not (tmp_path / "ft").exists()
+    (tmp_path / "pre" / "config.json").write_text(resolve("ant/u", "diayn").to_json())
+    assert main(["finetune", "--from", str(tmp_path / "pre"), "--task", "cheetah_run", "--out",
+                 str(tmp_path / "ft")]) == 2
+    assert "does not follow from a run on ant/u" in capsys.readouterr().err and not (tmp_path / "ft").exists()
+
+
+def test_upside_finetunes_only_leaves_whose_ancestors_leave_them_steps():
+    from discodance.methods.upside import Tree, task_leaves
+    from discodance.skills.skillset import init_skillset
+    # 0, 1 under the start; 2, 3 under 0; 4 under 2 (depth 3); 5 a free slot
+    active = np.array([True, True, True, True, True, False])
+    skills = init_skillset(6, 5, 5)._replace(active=active)
+    tree = Tree(frozen=active, depth=np.array([1, 1, 2, 2, 3, 0]), parent=np.array([-1, -1, 0, 0, 2, -1]),
+                actors={}, init_rows={}, group_parent=0, last_change=0, pruning=False, finished=False)
+    # leaves 1, 3, 4 (0 and 2 have children, 5 is not in the tree); node 4's 2 ancestors x 10 steps
+    assert task_leaves(skills, tree, directed=10, episode_length=50).tolist() == [False, True, False, True, True, False]
+    assert task_leaves(skills, tree, directed=10, episode_length=20).tolist() == [False, True, False, True, False, False]
+
+
+@pytest.mark.slow
+def test_upside_finetunes_a_leaf_with_its_ancestors_frozen(tmp_path, capsys):
+    from discodance.methods.upside import path_to_node, task_leaves
+    from discodance.train import finetune
+    # a tree that grows a level every 150 steps (every pair of children discriminable, at most 2)
+    settings = {**PRETRAIN, "hidden_dim": 16, "max_skills": 8, "check_every": 150, "upside.T": 10, "upside.H": 10, "upside.phase": 150,
+                "upside.eta": 0.01, "upside.n_max": 2}
+    pre = tmp_path / "pre"
+    assert main(["train", "--env", "ant/u", "--method", "upside", "--seeds", "2", "--steps", "800", "--out", str(pre),
+                 "--no-progress", *set_args(settings)]) == 0, capsys.readouterr().err
+    trainer = finetune.start(pre, "goal", tmp_path / "ft", steps=400, overrides={**FINETUNE, "seed_steps": 50})
+    try:
+        state, pretrained = trainer.state, np.load(pre / "checkpoint.npz")
+        tree = state.method_state
+        np.testing.assert_array_equal(tree.parent, pretrained[".method_state.parent"])  # the pretrained tree
+        selection = json.loads((tmp_path / "ft" / "selection.json").read_text())
+        returns = np.array([[-np.inf if r is None else r for r in row] for row in selection["returns"]])
+        leaves = np.stack([np.asarray(task_leaves(jax.tree.map(lambda x: x[i], state.skills)._replace(
+            active=pretrained[".skills.active"][i]), jax.tree.map(lambda x: x[i], tree), 10, 50)) for i in range(2)])
+        assert (np.isfinite(returns) == leaves).all() and selection["chosen"] == returns.argmax(-1).tolist()
+        # finetune the deepest leaf instead: its ancestors' 10 steps each, then its own rest of the 50
+        deepest = np.where(leaves, np.asarray(tree.depth), 0).argmax(-1)
+        depth = np.asarray(tree.depth)[[0, 1], deepest]
+        assert (depth >= 3).all()
+        own_steps = 50 - 10 * (depth - 1)
+        method, live = trainer.run.engine.pieces.method, state.agent.actor
+        state = method.finetune_skill(state._replace(skills=finetune.only_skill(state.skills, deepest)), deepest)
+        for i in range(2):  # the trained actor starts as the leaf's own policy: its frozen copy, or the live one
+            frozen = bool(np.asarray(tree.frozen)[i, deepest[i]])
+            own = jax.tree.map(lambda q: np.asarray(q)[i, deepest[i]] if frozen else np.asarray(q)[i], tree.actors
+                               if frozen else live)
+            assert all(np.array_equal(x, np.asarray(y)[i]) for x, y in zip(jax.tree.leaves(own),
+                                                                           jax.tree.leaves(state.agent.actor)))
+        ancestors = [int(path_to_node(jax.tree.map(lambda x: x[i], tree), deepest[i], 20)[1]) for i in range(2)]
+        assert ancestors == (depth - 1).tolist()
+        before = (np.asarray(state.replay.size), np.asarray(state.updates), np.asarray(state.episodes))
+        pretrained_actors = [np.array(x) for x in jax.tree.leaves(tree.actors)]  # (training donates the state)
+        start_actor = np.array(state.agent.actor["out"]["w"])
+        trainer.state = state
+        trainer.train(progress=False)
+        after = trainer.state
+        episodes = np.asarray(after.episodes) - before[2]
+        # only the leaf's own steps of each 50-step episode are written; all 50 count, and the updates
+        # keep every method's pace, one per update_every env steps
+        np.testing.assert_array_equal(np.asarray(after.replay.size) - before[0], own_steps * episodes)
+        update_every = trainer.run.cfg.update_every
+        np.testing.assert_array_equal(np.asarray(after.updates) - before[1], 50 // update_every * episodes)
+        assert np.asarray(after.env_steps).tolist() == [400, 400]
+        for frozen, kept in zip(jax.tree.leaves(after.method_state.actors), pretrained_actors):
+            np.testing.assert_array_equal(frozen, kept)  # the ancestors stay as pretrained
+        assert not np.array_equal(after.agent.actor["out"]["w"], start_actor)
+    finally:
+        trainer.run.close()
+    summary = json.loads((tmp_path / "ft" / "eval.json").read_text())
+    assert all(-50 <= r <= 0 for r in summary["return"])  # the return of the whole episode, ancestors' steps too
 
 
 def _finetune_run(folder, method, task, seeds, returns, init="pretrained", env=None, reached=None):

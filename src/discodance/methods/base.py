@@ -72,6 +72,21 @@ class Method:
         hooks); None: the skill set's loop."""
         return None
 
+    def make_task_loop(self, pieces):
+        """The method's own finetuning loop (``train/engine.py: TaskLoop``'s hooks); None: the
+        task loop of one skill of one policy."""
+        return None
+
+    def finetune_start(self, state, pretrained):
+        """The finetuning state (seed axis first) given what it needs of the pretrained state
+        beyond the networks ``train/finetune.py`` transplants (UPSIDE: its tree)."""
+        return state
+
+    def finetune_skill(self, state, chosen):
+        """The finetuning state once skill ``chosen`` (seeds,) is selected (UPSIDE: the
+        chosen leaf's own frozen policy becomes the trained actor)."""
+        return state
+
     def eval_horizon(self, cfg) -> str:
         """How far its evaluation rollouts go: 'episode', the environment's episode length from a
         fresh reset (the one protocol, docs/coverage.md); UPSIDE may say 'execution'."""

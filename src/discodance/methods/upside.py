@@ -201,14 +201,17 @@ class UpsideLoop:
 
         return jax.lax.scan(step, env_state, jax.random.split(key, self.directed))
 
-    def _run_ancestors(self, state, env_state, node, key):
+    def _run_ancestors(self, state, env_state, node, key, slots: int | None = None):
         """Execute ``node``'s ancestors' directed parts in order; returns the state at the
-        node's start and the number of ancestors (a loop as long as the path)."""
+        node's start and the number of ancestors (a loop as long as the path). ``slots``: the
+        most ancestors ``node`` can have (default ``max_depth``), the loop's length on a host
+        simulator."""
         path, n = path_to_node(state.method_state, node, self.max_depth)
         keys = jax.random.split(key, self.max_depth)
         if not self.p.env.pure_jax:  # every depth, absent ancestors held: no host simulator steps and goes back
+            slots = slots or self.max_depth
             env_state, _ = jax.lax.scan(lambda es, xs: (self._ancestor_part(state, xs[0], es, xs[1])[0], None),
-                                        env_state, (path, keys))
+                                        env_state, (path[:slots], keys[:slots]))
             return env_state, n
         env_state = jax.lax.fori_loop(
             0, n, lambda i, es: self._ancestor_part(state, path[i], es, keys[i])[0], env_state)
@@ -322,6 +325,90 @@ class UpsideLoop:
         return positions.reshape(p.capacity, p.cfg.eval_episodes, positions.shape[1], -1)
 
 
+# ---------------------------------------------------------------------------------- finetuning
+
+def task_leaves(skills: sk.SkillSet, tree: Tree, directed: int, episode_length: int):
+    """The nodes a finetuning may choose (the paper, Appendix D.2: the best leaf): active nodes
+    without active children (final leaves and the group in training when pretraining ended)
+    whose ancestors' directed parts leave them at least one step of the episode."""
+    has_child = jax.vmap(lambda j: (skills.active & (tree.parent == j)).any())(jnp.arange(skills.active.shape[0]))
+    return skills.active & ~has_child & ((tree.depth - 1) * directed < episode_length)
+
+
+class UpsideTaskLoop(UpsideLoop):
+    """Finetuning one leaf of a pretrained tree on a task's reward (docs/finetuning.md). An
+    episode is the environment's: the leaf's ancestors' directed parts with their frozen
+    policies, then the leaf's policy for the rest of the episode, trained on the task reward
+    alone (its transitions only in the replay); no diffusing part, no growth. Every step counts
+    in the budget and in the episode's return."""
+
+    def __init__(self, pieces):
+        super().__init__(pieces)
+        self.segment_length = pieces.T
+        self.slots = min(self.max_depth, -(-pieces.T // self.directed))  # the most ancestors an episode holds
+
+    def finetuned_skill(self, state):
+        return jnp.argmax(state.skills.active).astype(jnp.int32)
+
+    def episode(self, state, random_actions: bool, learn: bool):
+        p = self.p
+        live = state.env_steps < state.budget
+        key, k_reset, k_path, k_steps, k_rest = jax.random.split(state.key, 5)
+        leaf = self.finetuned_skill(state)
+        env_state, n_ancestors = self._run_ancestors(state, p.env.reset(k_reset), leaf, k_path, self.slots)
+        _, agent, objective, replay, sums, n_updates = p.segment(
+            state, env_state, leaf, p.T, (k_steps, k_rest), live, random_actions, learn,
+            n_live=p.T - n_ancestors * self.directed)
+        learned = (agent, objective, state.env_steps + p.T, state.updates + n_updates, state.episodes + 1)
+        before = (state.agent, state.objective, state.env_steps, state.updates, state.episodes)
+        agent, objective, env_steps, updates, episodes = jax.tree.map(lambda n, o: jnp.where(live, n, o),
+                                                                      learned, before)
+        sums = jax.tree.map(lambda v: v * live, sums)
+        return state._replace(agent=agent, objective=objective, replay=replay, key=key, env_steps=env_steps,
+                              updates=updates, episodes=episodes), (sums, n_updates * live)
+
+    def needs_growth(self, state):
+        return jnp.asarray(False)
+
+    def grow(self, state, need, key):
+        return state, {"guide": jnp.int32(-1), "search_steps": jnp.int32(0)}
+
+    def _policy(self, state, own_actor, deterministic: bool):
+        """(t, obs, node, key) -> action at step t of ``node``'s episode: its ancestors' frozen
+        policies in turn, then ``own_actor(node)``."""
+        tree = state.method_state
+
+        def policy(t, obs, node, key):
+            path, n = path_to_node(tree, node, self.max_depth)
+            ancestor = t < n * self.directed
+            acting = jnp.where(ancestor, path[jnp.minimum(t // self.directed, self.max_depth - 1)], node)
+            frozen = jax.tree.map(lambda q: q[jnp.maximum(acting, 0)], tree.actors)
+            actor = jax.tree.map(lambda f, a: jnp.where(ancestor, f, a), frozen, own_actor(node))
+            return act(actor, obs, acting, key, self.p.r, deterministic)
+
+        return policy
+
+    def evaluate(self, state, key, deterministic: bool):
+        """``eval_episodes`` episodes of the finetuned leaf: positions (E, T+1, d), returns (E,)."""
+        p = self.p
+        skill_of = jnp.full((p.cfg.eval_episodes,), self.finetuned_skill(state))
+        policy = self._policy(state, lambda node: state.agent.actor, deterministic)
+        positions, _, rewards = p.rollouts(None, skill_of, key, deterministic, policy=policy)
+        return {"positions": positions, "returns": rewards.sum(-1)}
+
+    def skill_returns(self, state, key):
+        """Each node's mean task return over ``select_episodes`` policy-mean episodes, its own
+        policy its frozen copy (or the live actor for the group in training); -inf for a node
+        that is not a leaf ``task_leaves`` allows (K,)."""
+        p = self.p
+        candidates = task_leaves(state.skills, state.method_state, self.directed, p.T)
+        skill_of = jnp.repeat(jnp.arange(p.capacity), p.cfg.select_episodes)
+        policy = self._policy(state, lambda node: self._node_actor(state, state.agent, node), True)
+        _, _, rewards = p.rollouts(None, skill_of, key, True, used=candidates[skill_of], policy=policy)
+        returns = rewards.sum(-1).reshape(p.capacity, p.cfg.select_episodes).mean(-1)
+        return jnp.where(candidates, returns, -jnp.inf)
+
+
 class UpsideMethod(Method):
     name = "upside"
     summary = ("a tree of directed skills", "a discriminator among siblings, on the diffusing part", "none",
@@ -356,6 +443,21 @@ class UpsideMethod(Method):
 
     def make_loop(self, pieces):
         return UpsideLoop(pieces)
+
+    def make_task_loop(self, pieces):
+        return UpsideTaskLoop(pieces)
+
+    def finetune_start(self, state, pretrained):
+        # the pretrained tree (ancestors' frozen policies) and which nodes it holds
+        return state._replace(method_state=pretrained.method_state, skills=pretrained.skills)
+
+    def finetune_skill(self, state, chosen):
+        tree, seeds, node = state.method_state, jnp.arange(len(chosen)), jnp.asarray(chosen)
+        own = jax.tree.map(lambda q: q[seeds, node], tree.actors)
+        frozen = tree.frozen[seeds, node]
+        actor = jax.tree.map(lambda f, a: jnp.where(frozen.reshape((-1,) + (1,) * (a.ndim - 1)), f, a),
+                             own, state.agent.actor)
+        return state._replace(agent=state.agent._replace(actor=actor))
 
     def eval_horizon(self, cfg):
         return cfg.own.eval_horizon

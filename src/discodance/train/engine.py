@@ -26,7 +26,7 @@ import jax.numpy as jnp
 from discodance import methods
 from discodance.agents import sac
 from discodance.core.errors import ConfigError
-from discodance.core.types import REWARD, TERMINAL
+from discodance.core.types import REWARD, TERMINAL, step_or_hold
 from discodance.objectives import guide as gd
 from discodance.objectives.task import TaskReward
 from discodance.skills import skillset as sk
@@ -114,11 +114,13 @@ class Pieces:
         return jax.random.uniform(key, (self.action_dim,), minval=-self.r, maxval=self.r)
 
     def segment(self, state: TrainState, env_state, z, n_steps, keys, live, random_actions: bool, learn: bool,
-                directed: int | None = None, skills=None):
+                directed: int | None = None, skills=None, n_live=None):
         """``n_steps`` environment steps with skill z from ``env_state``, writing the replay,
         one update every ``update_every`` steps. With ``directed`` set, steps from there on
         take uniform random actions and are marked in the replay's one extra column
-        (UPSIDE's diffusing part). ``skills``: as ``learn``.
+        (UPSIDE's diffusing part). ``skills``: as ``learn``. ``n_live`` (traced int): only the
+        first n_live steps act, the rest hold the environment and write nothing (a segment of
+        data-dependent length); the updates keep their pace of one per ``update_every`` steps.
 
         Returns the environment state, agent, objective state, replay, summed update metrics
         and update count.
@@ -138,13 +140,17 @@ class Pieces:
                 a = sac.act(agent.actor, obs, z, k_act, self.r)
                 if directed is not None:
                     a = jnp.where(t >= directed, random, a)
-            before, env_state = env_state, env.step(env_state, a)
+            keep = live
+            if n_live is None:
+                before, env_state = env_state, env.step(env_state, a)
+            else:
+                keep = live & (t < n_live)
+                before, env_state = env_state, step_or_hold(env, env_state, a, t < n_live)
             columns = {REWARD: env_state.reward}
             if directed is not None:
                 columns[self.extra[0]] = t >= directed
-            keep = live
             if self.terminates:  # the terminal transition is kept, the held steps after it are not
-                keep = live & ~before.ended
+                keep = keep & ~before.ended
                 columns[TERMINAL] = env_state.terminal
             extra = {name: columns[name] for name in self.extra}  # in the replay's column order
             return env_state, rb.insert(replay, obs, a, env_state.obs, z, keep=keep, extra=extra or None)
@@ -178,23 +184,28 @@ class Pieces:
         _, points = jax.lax.scan(step, env_state, jax.random.split(key, max(self.R, 1)))
         return points[: self.R] if self.R > 0 else points
 
-    def rollouts(self, actor, skill_of, key, deterministic: bool, used=None):
+    def rollouts(self, actor, skill_of, key, deterministic: bool, used=None, policy=None):
         """One episode per entry of ``skill_of`` from fresh resets: positions (N, T+1, d),
         the final environment states and the task reward of every step (N, T) (0 in pretraining).
         ``used`` (N,) bool: the rollouts whose result counts; a host simulator does not step the
-        others (they stay at their reset), a pure-JAX environment steps them all."""
+        others (they stay at their reset), a pure-JAX environment steps them all. ``policy``
+        (t, obs, z, key) -> action replaces ``actor``'s where the acting policy changes within
+        an episode (UPSIDE's ancestors)."""
         env = self.env
         k_reset, k_steps = jax.random.split(key)
         states = jax.vmap(env.reset)(jax.random.split(k_reset, skill_of.shape[0]))
         hold = used is not None and not env.pure_jax
+        if policy is None:
+            policy = lambda t, o, z, k: sac.act(actor, o, z, k, self.r, deterministic)  # noqa: E731
 
-        def step(es, k):
+        def step(es, xs):
+            t, k = xs
             keys = jax.random.split(k, skill_of.shape[0])
-            a = jax.vmap(lambda o, z, kk: sac.act(actor, o, z, kk, self.r, deterministic))(es.obs, skill_of, keys)
+            a = jax.vmap(lambda o, z, kk: policy(t, o, z, kk))(es.obs, skill_of, keys)
             es = jax.vmap(env.step)(es, a, used) if hold else jax.vmap(env.step)(es, a)
             return es, (env.position(es.obs), es.reward)
 
-        final, (path, rewards) = jax.lax.scan(step, states, jax.random.split(k_steps, self.T))
+        final, (path, rewards) = jax.lax.scan(step, states, (jnp.arange(self.T), jax.random.split(k_steps, self.T)))
         positions = jnp.concatenate([env.position(states.obs)[None], path], 0)
         return jnp.swapaxes(positions, 0, 1), final, rewards.T
 
@@ -423,7 +434,10 @@ def make_engine(cfg, env) -> Engine:
     set's), its chunks and evaluation, compiled over the seeds."""
     method = methods.get(cfg.method)
     pieces = Pieces(cfg, env, method)
-    loop = TaskLoop(pieces) if cfg.task else method.make_loop(pieces) or SkillSetLoop(pieces)
+    if cfg.task:
+        loop = method.make_task_loop(pieces) or TaskLoop(pieces)
+    else:
+        loop = method.make_loop(pieces) or SkillSetLoop(pieces)
     length = loop.segment_length
     if cfg.update_every > length:
         raise ConfigError(f"update_every={cfg.update_every} exceeds the episode length {length}: no update would "

@@ -14,6 +14,8 @@ pretrained run it starts from (``init_from``; empty: SCRATCH). It is made by ``s
 
 Continuous skills (APS) take, instead of 3, the skill inferred by least squares of the task's
 reward on the pretrained features over 4,096 transitions of skills from the prior (URLB).
+UPSIDE chooses a leaf of its tree, whose ancestors stay frozen (``methods/upside.py:
+UpsideTaskLoop``; the method's ``finetune_start`` and ``finetune_skill`` hooks carry its tree).
 SCRATCH runs the same networks from their fresh initialisation, with skill 0 (or, for
 continuous skills, one from the prior).
 Seed i of a finetuning run starts from seed i of the pretrained run. The run resumes like any
@@ -58,10 +60,10 @@ def finetune_config(pretrained: Config, task: str, init_from: str, steps: int | 
         hint = f"{pretrained.env}'s tasks: {', '.join(known)}" if known else \
             "finetuning needs a pretraining on an Ant maze or a DMC domain"
         raise ConfigError(f"task {task!r} does not follow from a run on {pretrained.env}; {hint}")
-    method = methods.get(pretrained.method)
-    if not method.one_policy_per_skill or type(method).make_loop is not methods.Method.make_loop:
-        raise ConfigError(f"finetuning {pretrained.method} is not supported yet: its skills are not skills of one "
-                          f"policy (UPSIDE's leaf finetuning, its ancestors frozen, is to come)")
+    method = type(methods.get(pretrained.method))
+    if method.make_loop is not methods.Method.make_loop and method.make_task_loop is methods.Method.make_task_loop:
+        raise ConfigError(f"finetuning {pretrained.method} is not supported: it trains with its own loop and has "
+                          f"no finetuning loop")
     values = {**pretrained.to_dict(), "env": f"dmc/{task}" if family == "dmc" else pretrained.env, "task": task,
               "init_from": init_from, "steps": steps or BUDGET[family], "guide": False, "grow": False,
               "priority": "uniform", "stall_steps": 0, "efficient_walk": False, "variant": pretrained.variant,
@@ -108,9 +110,10 @@ def start(from_dir, task: str, out, steps: int | None = None, scratch: bool = Fa
         state = run.engine.init(run.keys(_INIT), budgets(cfg))
         selection = {"snapshot_format": SNAPSHOT_FORMAT, "task": task, "init_from": cfg.init_from,
                      "init_critic": cfg.init_critic, "pretrained_steps": None, "seeds": run.seeds}
-        discrete = run.engine.pieces.discrete
+        discrete, method = run.engine.pieces.discrete, run.engine.pieces.method
         if not scratch:
             state = state._replace(agent=transplant(state.agent, pre_state.agent, cfg.init_critic))
+            state = method.finetune_start(state, pre_state)
             selection["pretrained_steps"] = [int(s) for s in np.asarray(pre_state.env_steps)]
         if discrete:
             chosen = np.zeros(cfg.seeds, int)
@@ -121,7 +124,7 @@ def start(from_dir, task: str, out, steps: int | None = None, scratch: bool = Fa
                 selection["returns"] = [[None if not np.isfinite(r) else round(float(r), 4) for r in row]
                                         for row in returns]
             selection["chosen"] = [int(c) for c in chosen]
-            state = state._replace(skills=only_skill(state.skills, chosen))
+            state = method.finetune_skill(state._replace(skills=only_skill(state.skills, chosen)), chosen)
         else:  # APS: the skill inferred by least squares of the task reward on the features
             skill = infer_skill(run, pretrained, pre_state if not scratch else None, state)
             selection["chosen"] = [[round(float(v), 6) for v in w] for w in skill]
