@@ -6,7 +6,10 @@
 # - Ant U: goal reaching from the cpu-preset pretraining of results/ant-cpu (run that first),
 #   300k finetuning steps (the paper's: 1M from 5M-step snapshots).
 # One core (CORE, default 0); every step is skipped when done and resumed when interrupted.
+#   bash results/finetune-cpu/run.sh            # both parts, DMC first
+#   bash results/finetune-cpu/run.sh ant        # one part: dmc or ant
 set -e
+PARTS=${*:-dmc ant}
 CORE=${CORE:-0}
 OUT=results/finetune-cpu
 on_core() { taskset -c "$CORE" "$@"; }
@@ -16,16 +19,21 @@ finetune() {  # finetune FROM TASK OUT [flags...]
   if [ -f "$out/config.json" ]; then on_core discodance train --resume "$out" --no-progress
   else on_core discodance finetune --from "$from" --task "$task" --out "$out" --no-progress "$@"; fi
 }
-on_core discodance sweep --methods disco-dance+cpu,diayn+cpu --envs dmc/cheetah_run,dmc/quadruped_walk --seeds 3 \
-    --workers 1 --no-progress --out $OUT/pretrain
-for task in cheetah_run quadruped_walk; do
-  for method in disco-dance diayn; do
-    finetune $OUT/pretrain/dmc-$task/$method+cpu/seeds-0-2 $task $OUT/dmc/$task/$method
+dmc() {
+  on_core discodance sweep --methods disco-dance+cpu,diayn+cpu --envs dmc/cheetah_run,dmc/quadruped_walk --seeds 3 \
+      --workers 1 --no-progress --out $OUT/pretrain
+  for task in cheetah_run quadruped_walk; do
+    for method in disco-dance diayn; do
+      finetune $OUT/pretrain/dmc-$task/$method+cpu/seeds-0-2 $task $OUT/dmc/$task/$method
+    done
+    finetune $OUT/pretrain/dmc-$task/diayn+cpu/seeds-0-2 $task $OUT/dmc/$task/scratch --scratch
   done
-  finetune $OUT/pretrain/dmc-$task/diayn+cpu/seeds-0-2 $task $OUT/dmc/$task/scratch --scratch
-done
-for method in disco-dance diayn; do
-  finetune results/ant-cpu/ant-u/$method+cpu/seeds-0-2 goal $OUT/ant-u/$method --steps 300000
-done
-finetune results/ant-cpu/ant-u/diayn+cpu/seeds-0-2 goal $OUT/ant-u/scratch --steps 300000 --scratch
+}
+ant() {
+  for method in disco-dance diayn; do
+    finetune results/ant-cpu/ant-u/$method+cpu/seeds-0-2 goal $OUT/ant-u/$method --steps 300000
+  done
+  finetune results/ant-cpu/ant-u/diayn+cpu/seeds-0-2 goal $OUT/ant-u/scratch --steps 300000 --scratch
+}
+for part in $PARTS; do $part; done
 discodance table $OUT && discodance plot $OUT
