@@ -146,7 +146,8 @@ def test_local_sweep_skips_resumes_extends_and_reports_failures(tmp_path, capsys
     assert "update_every=1000 exceeds the episode length" in (tmp_path / "bad/maze-y/diayn/seeds-0-0.log").read_text()
     # tables and figures from the sweep
     assert main(["table", str(out)]) == 0
-    assert "DIAYN" in (out / "table1.md").read_text() and "\\toprule" in (out / "table2.tex").read_text()
+    assert "DIAYN" in (out / "table1.md").read_text() and "\\toprule" in (out / "table1.tex").read_text()
+    assert not (out / "table2.md").exists()  # no runs on Bottleneck
     # the tiny settings are not the paper's preset: these runs are listed apart, not in its cells
     assert "| DIAYN | – |" in (out / "table1.md").read_text()
     assert "| diayn (batch_size=32, " in (out / "others.md").read_text()
@@ -268,6 +269,7 @@ def test_the_ant_tables_name_the_cpu_preset_and_mark_its_budget(tmp_path):
     assert "LSD + r_guide (cpu preset) | **31.0 ± 1.7**† [3, 300k] | 45.8 ± 3.3" in t3
     assert "DIAYN (cpu preset)" not in t3  # its only run is on U
     assert tables.others(cells) is None and tables.table1b({}) is None
+    assert tables.table1(cells) is None and tables.table2(cells) is None  # no 2D-maze runs
 
 
 def test_table_keeps_runs_with_changed_settings_out_of_the_preset_cell(tmp_path):

@@ -237,7 +237,10 @@ def _maze_name(maze: str) -> str:
 OLD_RULE = " [paper-rule]"
 
 
-def table1(cells, latex: bool = False, mean_cells: dict | None = None) -> str:
+def table1(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
+    """Table 1(a), the 2D mazes; None without runs on them."""
+    if not any(maze in paper.TABLE1_MAZES for maze, _ in {**cells, **(mean_cells or {})}):
+        return None
     rows = {m: paper.NAMES[m] for m in paper.TABLE1_METHODS}
     rows["disco-dance" + OLD_RULE] = paper.NAMES["disco-dance"] + " (the paper's text of the growth rule)"
     cols = {m: _maze_name(m) for m in paper.TABLE1_MAZES}
@@ -245,7 +248,10 @@ def table1(cells, latex: bool = False, mean_cells: dict | None = None) -> str:
                   mean_cells)
 
 
-def table2(cells, latex: bool = False, mean_cells: dict | None = None) -> str:
+def table2(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
+    """Table 2, DISCO-DANCE's components on Bottleneck; None without runs there."""
+    if not any(maze == "bottleneck" for maze, _ in {**cells, **(mean_cells or {})}):
+        return None
     rows = dict(paper.TABLE2_ROWS)
     rows.update({k + OLD_RULE: v + " (the paper's growth rule)" for k, v in paper.TABLE2_ROWS.items() if k != "diayn"})
     return render(cells, rows, {"bottleneck": "Bottleneck"},
