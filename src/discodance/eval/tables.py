@@ -239,7 +239,7 @@ OLD_RULE = " [paper-rule]"
 
 def table1(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
     """Table 1(a), the 2D mazes; None without runs on them."""
-    if not any(maze in paper.TABLE1_MAZES for maze, _ in {**cells, **(mean_cells or {})}):
+    if not any(maze in paper.TABLE1_MAZES for maze, _ in set(cells) | set(mean_cells or {})):
         return None
     rows = {m: paper.NAMES[m] for m in paper.TABLE1_METHODS}
     rows["disco-dance" + OLD_RULE] = paper.NAMES["disco-dance"] + " (the paper's text of the growth rule)"
@@ -250,7 +250,7 @@ def table1(cells, latex: bool = False, mean_cells: dict | None = None) -> str | 
 
 def table2(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
     """Table 2, DISCO-DANCE's components on Bottleneck; None without runs there."""
-    if not any(maze == "bottleneck" for maze, _ in {**cells, **(mean_cells or {})}):
+    if not any(maze == "bottleneck" for maze, _ in set(cells) | set(mean_cells or {})):
         return None
     rows = dict(paper.TABLE2_ROWS)
     rows.update({k + OLD_RULE: v + " (the paper's growth rule)" for k, v in paper.TABLE2_ROWS.items() if k != "diayn"})

@@ -83,10 +83,14 @@ def group_view(skills: sk.SkillSet, tree: Tree) -> sk.SkillSet:
     return skills._replace(active=group, n_active=group.sum().astype(jnp.int32))
 
 
+def has_children(skills: sk.SkillSet, tree: Tree):
+    """(K,) bool: the nodes with an active child."""
+    return jax.vmap(lambda j: (skills.active & (tree.parent == j)).any())(jnp.arange(skills.active.shape[0]))
+
+
 def leaves(skills: sk.SkillSet, tree: Tree):
     """Final nodes without active children."""
-    has_child = jax.vmap(lambda j: (skills.active & (tree.parent == j)).any())(jnp.arange(skills.active.shape[0]))
-    return skills.active & tree.frozen & ~has_child
+    return skills.active & tree.frozen & ~has_children(skills, tree)
 
 
 def choose_parent(skills: sk.SkillSet, tree: Tree, max_depth: int):
@@ -331,8 +335,7 @@ def task_leaves(skills: sk.SkillSet, tree: Tree, directed: int, episode_length: 
     """The nodes a finetuning may choose (the paper, Appendix D.2: the best leaf): active nodes
     without active children (final leaves and the group in training when pretraining ended)
     whose ancestors' directed parts leave them at least one step of the episode."""
-    has_child = jax.vmap(lambda j: (skills.active & (tree.parent == j)).any())(jnp.arange(skills.active.shape[0]))
-    return skills.active & ~has_child & ((tree.depth - 1) * directed < episode_length)
+    return skills.active & ~has_children(skills, tree) & ((tree.depth - 1) * directed < episode_length)
 
 
 class UpsideTaskLoop(UpsideLoop):
@@ -377,9 +380,11 @@ class UpsideTaskLoop(UpsideLoop):
         """(t, obs, node, key) -> action at step t of ``node``'s episode: its ancestors' frozen
         policies in turn, then ``own_actor(node)``."""
         tree = state.method_state
+        # every node's path, once per batch of rollouts rather than at every step
+        paths, counts = jax.vmap(lambda j: path_to_node(tree, j, self.max_depth))(jnp.arange(self.p.capacity))
 
         def policy(t, obs, node, key):
-            path, n = path_to_node(tree, node, self.max_depth)
+            path, n = paths[node], counts[node]
             ancestor = t < n * self.directed
             acting = jnp.where(ancestor, path[jnp.minimum(t // self.directed, self.max_depth - 1)], node)
             frozen = jax.tree.map(lambda q: q[jnp.maximum(acting, 0)], tree.actors)

@@ -175,6 +175,7 @@ class Trainer:
         self.last_checkpoint_steps = meta.get("env_steps")
         self.saved_chunk = meta["chunk"] if "env_steps" in meta else None  # the chunk of the last checkpoint
         self._stop_requested = False
+        self._last_eval = (None, None)  # (chunk, result) of the last evaluation
 
     @classmethod
     def start(cls, cfg: Config, run_dir) -> "Trainer":
@@ -295,7 +296,7 @@ class Trainer:
     def _final_result(self) -> dict:
         """The evaluation of the last chunk: the loop's own at the budget (its keys depend on the
         chunk alone, so evaluating again would repeat it), else a fresh one (a run resumed done)."""
-        chunk, result = getattr(self, "_last_eval", (None, None))
+        chunk, result = self._last_eval
         return result if chunk == self.chunk else self._evaluate()
 
     def save(self) -> None:
