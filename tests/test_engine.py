@@ -118,10 +118,20 @@ def test_efficient_random_walk_queues_arrival_states_of_converged_skills():
     episodes = int(state.episodes[0]) - episodes_before
     assert int(state.env_steps[0]) - steps_before == episodes * (50 + 10)
     assert int(state.guide.queue.valid[0].sum()) == min(queued_before + episodes * 10, cfg.walk_queue)
-    # growth takes the guide from the queue: no search steps
+    traced = []  # the guide search, counted where it is traced into a compiled program
+    search_points = engine.loop.guide_search_points
+    engine.loop.guide_search_points = lambda *args: traced.append(1) or search_points(*args)
+    # growth takes the guide from the queue: no search steps, and no search compiled in
     state, info = engine.grow(state, BOTH, KEYS)
-    assert int(info["search_steps"][0]) == 0
+    assert int(info["search_steps"][0]) == 0 and not traced
     assert bool(state.guide.queue.valid[0][state.guide.queue.skill[0] == info["guide"][0]].any())
+    # seed 1's queue emptied: it searches and pays for it, seed 0 still takes its queue's guide
+    queue = state.guide.queue
+    state = state._replace(guide=state.guide._replace(queue=queue._replace(valid=queue.valid.at[1].set(False))))
+    n_active = np.asarray(state.skills.n_active)
+    state, info = engine.grow(state, BOTH, KEYS)
+    assert traced and int(info["search_steps"][0]) == 0
+    assert int(info["search_steps"][1]) == n_active[1] * cfg.walk_repeats * (50 + 10)
 
 
 @pytest.mark.slow

@@ -17,11 +17,13 @@ Environments stepped on the host run inside the same program (``envs/host.py``).
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Callable, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from discodance import methods
 from discodance.agents import sac
@@ -285,12 +287,14 @@ class SkillSetLoop:
         return sk.add_skills(state.skills, rule.threshold, guide, state.env_steps, stalled,
                              sk.unconverged(state.skills, rule.epsilon, rule.test))
 
-    def grow(self, state: TrainState, need, key):
-        """Choose a guide, freeze a copy of the policy, add rho skills initialised from it."""
+    def grow(self, state: TrainState, need, key, search: bool = True):
+        """Choose a guide, freeze a copy of the policy, add rho skills initialised from it.
+        ``search=False`` (the efficient walk, every growing seed's queue full): the guide comes
+        from the queue and the search is not compiled in (``queue_short``)."""
         cfg = self.p.cfg
         agent, guide_state = state.agent, state.guide
         if cfg.guide:
-            guide, cost = self._choose_guide(state, key)
+            guide, cost = self._choose_guide(state, key, search)
             skills, new = self._add_skills(state, guide, self._stalled(state))
             guide_state = guide_state._replace(actor=agent.actor)
         else:  # a growing skill set without guidance (the paper's curriculum baseline, App. E.4)
@@ -307,24 +311,30 @@ class SkillSetLoop:
         return (state._replace(agent=agent, guide=guide_state, skills=skills, env_steps=env_steps),
                 {"guide": guide, "search_steps": cost * need})
 
-    def _choose_guide(self, state: TrainState, key):
+    def queue_short(self, state: TrainState):
+        """Whether the efficient walk's queue holds too few arrival states for the kNN density,
+        so that a growth must search (App. B)."""
+        return state.guide.queue.valid.sum() <= self.p.cfg.knn_k
+
+    def _choose_guide(self, state: TrainState, key, search: bool = True):
         """Eq. 3 over random-walk arrival states; returns (guide skill, env steps spent)."""
         p, cfg = self.p, self.p.cfg
         density = dict(density=cfg.density, knn_k=cfg.knn_k, kde_bandwidth=cfg.kde_bandwidth or None,
                        cell_size=cfg.cell_size)
 
-        def search():
+        def searched():
             points, skill_of, valid = self.guide_search_points(state, key)
             cost = state.skills.n_active * cfg.walk_repeats * (p.T + p.R)
             return select_guide(points, skill_of, valid, **density)[0], cost
 
         if not cfg.efficient_walk:
-            return search()
+            return searched()
         q = state.guide.queue
         from_queue = select_guide(q.points, q.skill, q.valid, **density)[0]
-        enough = q.valid.sum() > cfg.knn_k
-        guide, cost = search()  # fallback when the queue is (nearly) empty
-        return jnp.where(enough, from_queue, guide), jnp.where(enough, 0, cost)
+        if not search:
+            return from_queue, jnp.zeros((), jnp.int32)
+        guide, cost = searched()  # fallback when the queue is (nearly) empty
+        return jnp.where(self.queue_short(state), guide, from_queue), jnp.where(self.queue_short(state), cost, 0)
 
     def guide_search_points(self, state: TrainState, key):
         """M rollouts of every skill slot to T, then R uniform random steps (Section 3.1),
@@ -476,12 +486,27 @@ def make_engine(cfg, env) -> Engine:
                 return jax.tree.map(lambda x: x[None], out)
         return jax.jit(mapped, donate_argnums=0 if donate else ())
 
+    def growth():
+        """The compiled growth. With the efficient walk, the host picks the program: under vmap a
+        per-seed branch runs both sides, so a search that a full queue makes unneeded (T + R
+        steps of every skill slot, M times) would still run at every growth."""
+        searching = over_seeds(loop.grow, donate=True)
+        if not (cfg.guide and cfg.efficient_walk):
+            return searching
+        from_queue = over_seeds(functools.partial(loop.grow, search=False), donate=True)
+        short = over_seeds(loop.queue_short)
+
+        def grow(state, need, keys):
+            must_search = np.asarray(short(state))[np.asarray(need)].any()
+            return (searching if must_search else from_queue)(state, need, keys)
+        return grow
+
     return Engine(
         init=over_seeds(lambda key, budget: loop.init(key)._replace(budget=budget)),
         warmup=over_seeds(lambda s: episodes(s, warmup_episodes, random_actions=True, learn=False)[0], donate=True),
         chunk=over_seeds(lambda s: episodes(s, episodes_per_chunk, random_actions=False, learn=True), donate=True),
         needs_growth=over_seeds(loop.needs_growth),
-        grow=over_seeds(loop.grow, donate=True),
+        grow=growth(),
         evaluate=evaluation(over_seeds, loop, env),
         learn=lambda s, k: pieces.learn(s, s.agent, s.objective, s.replay, k),
         skill_returns=over_seeds(loop.skill_returns) if cfg.task else None,
