@@ -12,7 +12,8 @@ from conftest import set_args
 from discodance.agents import sac
 from discodance.cli import main
 from discodance.envs.geodesic import distance_field
-from discodance.train.finetune import only_skill, transplant
+from discodance.presets import resolve
+from discodance.train.finetune import ENTROPY_COEF, finetune_config, only_skill, transplant
 
 SQRT2 = np.sqrt(2.0)
 
@@ -64,6 +65,16 @@ def test_initialisation_keeps_the_actor_and_the_critic_trunk_only():
     assert same(agent.actor_opt, fresh.actor_opt)  # fresh Adam moments
     other = transplant(fresh, pre, "all-but-last")
     assert same(other.critic["hidden"], pre.critic["hidden"]) and same(other.critic["out"], fresh.critic["out"])
+
+
+def test_finetuning_takes_its_own_entropy_coefficient_unless_set():
+    for env, task, pretraining in (("ant/u", "goal", 0.6), ("dmc/cheetah_run", "cheetah_flip", 0.2)):
+        pretrained = resolve(env, "disco-dance")
+        assert pretrained.entropy_coef == pretraining
+        cfg = finetune_config(pretrained, task, "pre")
+        assert cfg.entropy_coef == ENTROPY_COEF == 0.01
+        assert (cfg.hidden_dim, cfg.batch_size, cfg.lr) == (pretrained.hidden_dim, pretrained.batch_size, pretrained.lr)
+        assert finetune_config(pretrained, task, "pre", overrides={"entropy_coef": pretraining}).entropy_coef == pretraining
 
 
 def test_one_skill_is_left_active_per_seed():

@@ -46,14 +46,21 @@ _SELECT = 3  # fold_in tag of the selection rollouts' random stream (beside trai
 
 # The paper's finetuning budgets (Section 4.2.2 and 4.3): env steps per seed.
 BUDGET = {"dmc": 100_000, "ant": 1_000_000}
+# SAC's entropy coefficient while finetuning. The pretraining's (0.2 on DMC, 0.6 on Ant) is sized
+# for skill rewards of a few nats per step; against a task reward in [0, 1] (DMC) or [-1, 0] (Ant
+# goal) per step the uniform policy's bonus (0.2 x 4.2 nats on the cheetah, 0.6 x 5.5 on the Ant)
+# outweighs anything the task pays, and SAC keeps the policy uniform. The paper gives no value for
+# finetuning (URLB finetunes with DDPG, no entropy term); 0.01 is its DMC value for SMM.
+ENTROPY_COEF = 0.01
 # Evaluations of the finetuned skill (URLB's protocol: 10 episodes every 10k frames, policy mean).
 EVALUATION = {"eval_every": 10_000, "eval_episodes": 10, "eval_deterministic": True}
 
 
 def finetune_config(pretrained: Config, task: str, init_from: str, steps: int | None = None,
                     overrides: dict | None = None) -> Config:
-    """The finetuning run's config: the pretrained run's networks and SAC settings, the task's
-    environment, one skill without guidance or growth."""
+    """The finetuning run's config: the pretrained run's networks and SAC settings but the
+    entropy coefficient (``ENTROPY_COEF``), the task's environment, one skill without guidance
+    or growth."""
     family = pretrained.env.partition("/")[0]
     known = envs.tasks_of(pretrained.env)
     if task not in known:
@@ -67,7 +74,7 @@ def finetune_config(pretrained: Config, task: str, init_from: str, steps: int | 
     values = {**pretrained.to_dict(), "env": f"dmc/{task}" if family == "dmc" else pretrained.env, "task": task,
               "init_from": init_from, "steps": steps or BUDGET[family], "guide": False, "grow": False,
               "priority": "uniform", "stall_steps": 0, "efficient_walk": False, "variant": pretrained.variant,
-              "checkpoint_every": 50_000, **EVALUATION, **(overrides or {})}
+              "checkpoint_every": 50_000, "entropy_coef": ENTROPY_COEF, **EVALUATION, **(overrides or {})}
     return Config.from_dict(values)
 
 
