@@ -1,4 +1,5 @@
-"""Welch's t-test between two cells, from their runs' eval.json (seeds pooled within a side), or
+"""Welch's t-test between two cells, from their runs' eval.json (coverage, or a finetuning run's
+return; seeds pooled within a side), or
 between a cell and a published mean ± std over n seeds (discodance.eval.stats, scipy's test).
 
     python scripts/welch.py RUN_DIR [RUN_DIR ...] -- RUN_DIR [RUN_DIR ...]
@@ -16,7 +17,12 @@ def side(args: list[str]) -> tuple[float, float, int]:
     if len(args) == 1 and args[0].startswith("paper:"):
         mean, std, n = args[0][len("paper:"):].split(",")
         return float(mean), float(std), int(n)
-    return summary([c for run in args for c in json.loads((Path(run) / "eval.json").read_text())["coverage"]])
+    return summary([c for run in args for c in cell_values(json.loads((Path(run) / "eval.json").read_text()))])
+
+
+def cell_values(summary_: dict) -> list[float]:
+    """A run's per-seed values: coverage (pretraining) or final return (finetuning)."""
+    return summary_["coverage"] if "coverage" in summary_ else summary_["return"]
 
 
 if __name__ == "__main__":
