@@ -5,6 +5,8 @@
 #   quadruped_walk;
 # - Ant U: goal reaching from the cpu-preset pretraining of results/ant-cpu (run that first),
 #   300k finetuning steps (the paper's: 1M from 5M-step snapshots).
+# Finetuning takes SAC's entropy coefficient 0.01, not the pretraining's (docs/deviations.md);
+# diagnostics/finetune-entropy/ has the cells at the pretraining's.
 # One core (CORE, default 0); every step is skipped when done and resumed when interrupted.
 #   bash results/finetune-cpu/run.sh            # both parts, DMC first
 #   bash results/finetune-cpu/run.sh ant        # one part: dmc or ant
