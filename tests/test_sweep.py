@@ -260,7 +260,9 @@ def test_the_ant_tables_name_the_cpu_preset_and_mark_its_budget(tmp_path):
     fake_run(tmp_path, "ant/pi", "disco-dance", "cpu", [20.0, 24.0], 300_000, **cpu)
     fake_run(tmp_path, "ant/pi", "lsd-disco", "cpu", [30.0, 30.0, 33.0], 300_000, **cpu)
     fake_run(tmp_path, "ant/u", "diayn", "cpu", [40.0], 300_000, **cpu)
+    fake_run(tmp_path, "dmc/cheetah_run", "diayn", "cpu", [None, None], 300_000, **cpu)  # no coverage on DMC
     cells = tables.collect(tmp_path)
+    assert not any(env.startswith("dmc/") for env, _ in cells)
     t1b = tables.table1b(cells)
     row = {line.split(" | ")[0].strip("| "): line for line in t1b.splitlines()[2:]}
     assert "**22.0 ± 2.8**† [2, 300k]" in row["DISCO-DANCE (cpu preset)"] and "39.0 ± 4.8" in row["DISCO-DANCE (cpu preset)"]

@@ -84,7 +84,7 @@ def collect(sweep_dir: Path, at: int | None = None, actions: str = "sampled") ->
             summary = json.loads(path.read_text())
             config = {**config, **_protocol(summary)}
             coverage, horizon = protocol_coverage(summary, actions, horizon_of(config))
-            if coverage is None:
+            if coverage is None or all(c is None for c in coverage):  # (no 2-D position, as on DMC)
                 continue
             seeds = summary.get("seeds") or range(config.get("seed", 0), config.get("seed", 0) + len(coverage))
             chosen = {seed: (steps, cov, steps) for seed, steps, cov in zip(seeds, summary["env_steps"], coverage)}
