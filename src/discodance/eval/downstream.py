@@ -184,7 +184,9 @@ def aggregate_figure(matrices, path: Path) -> Path:
 
     points, intervals = aggregates(matrices)
     fig, axes = plot_utils.plot_interval_estimates(points, intervals, metric_names=list(AGGREGATES),
-                                                   algorithms=list(matrices), xlabel="return / 1,000")
+                                                   algorithms=list(matrices), xlabel="return / 1,000",
+                                                   # (in figure coordinates: a short figure needs it lower)
+                                                   xlabel_y_coordinate=-0.1 - 0.6 / len(matrices))
     path = Path(path)
     fig.savefig(path.with_name(path.stem + "-aggregates.png"), dpi=130, bbox_inches="tight")
     plt.close(fig)
