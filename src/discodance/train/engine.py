@@ -334,7 +334,8 @@ class SkillSetLoop:
         if not search:
             return from_queue, jnp.zeros((), jnp.int32)
         guide, cost = searched()  # fallback when the queue is (nearly) empty
-        return jnp.where(self.queue_short(state), guide, from_queue), jnp.where(self.queue_short(state), cost, 0)
+        short = self.queue_short(state)
+        return jnp.where(short, guide, from_queue), jnp.where(short, cost, 0)
 
     def guide_search_points(self, state: TrainState, key):
         """M rollouts of every skill slot to T, then R uniform random steps (Section 3.1),
