@@ -68,9 +68,12 @@ def test_runs_are_named_by_their_growth_rule():
     assert run_label(default) == "disco-dance"
     assert run_label(resolve("maze/w", "disco-dance+release-rule-10").to_dict()) == "disco-dance"
     assert run_label(resolve("maze/w", "disco-dance+release-rule").to_dict()) == "disco-dance [release-rule]"
-    # a run made before the growth settings existed ran the paper's rule from 30 skills
-    old = {k: v for k, v in default.items() if k not in ("growth_compare", "convergence_test", "growth_count")}
-    assert run_label({**old, "skills": 30, "stall_steps": 0}) == "disco-dance [paper-rule]"
+    # a run made before the growth settings existed ran the paper's rule from 30 skills, and one
+    # made before the fallback existed (no stall_steps in its config) ran without it
+    older = {k: v for k, v in default.items() if k not in ("growth_compare", "convergence_test", "growth_count")}
+    assert run_label({**older, "skills": 30, "stall_steps": 0}) == "disco-dance [paper-rule]"
+    oldest = {k: v for k, v in older.items() if k != "stall_steps"}
+    assert run_label({**oldest, "skills": 30}) == "disco-dance [paper-rule]"
     ablation = resolve("maze/bottleneck", "disco-dance+no-guide-coef",
                        {"growth_compare": "<", "convergence_test": "mean", "growth_count": "live", "stall_steps": 0,
                         "skills": 30, "epsilon": 0.3}).to_dict()

@@ -233,8 +233,9 @@ def flatten(values: dict) -> dict:
 # Settings added after runs were made whose behaviour differs from the new default: such a run's
 # config.json lacks them and loads with the value it was made with.
 BEFORE_ADDED = {"upside.eval_horizon": "execution",  # UPSIDE was evaluated over its whole executions
-                # the growth rule was the paper's text (these are also Config's defaults)
-                "growth_compare": "<", "convergence_test": "mean", "growth_count": "live"}
+                # the growth rule was the paper's text, without the release's fallback (these are
+                # also Config's defaults)
+                "growth_compare": "<", "convergence_test": "mean", "growth_count": "live", "stall_steps": 0}
 
 
 def migrate(values: dict) -> dict:
