@@ -225,7 +225,7 @@ def fake_run(root, env, method, variant, coverage, steps, first_seed=0, **settin
     run.mkdir(parents=True)
     # a run made today records the growth rule it ran (one made before these settings ran the paper's)
     rule = {k: v for k, v in resolve(env, method).to_flat().items()
-            if k in ("growth_compare", "convergence_test", "growth_count")}
+            if k in ("growth_compare", "convergence_test", "growth_count", "stall_steps")}
     config = {"env": env, "method": method, "variant": variant, "steps": steps, **rule, **settings}
     (run / "config.json").write_text(json.dumps(config))
     seeds = list(range(first_seed, first_seed + len(coverage)))
@@ -370,6 +370,35 @@ def test_table_at_a_budget_reads_a_seed_twice_trained_from_its_furthest_run(tmp_
             f"{i},0,{steps},{cov},0,68\n" for i, (steps, cov) in enumerate(rows)))
     assert tables.collect(tmp_path, at=500_000)[("y", "diayn")].by_seed == {0: (500_400, 80.0)}
     assert tables.collect(tmp_path, at=600_000)[("y", "diayn")].by_seed == {0: (1_000_800, 90.0)}
+
+
+def test_cells_more_than_one_paper_std_off_are_listed_with_welchs_test(tmp_path, capsys):
+    fake_run(tmp_path, "maze/w", "diayn", "", [80.0, 82.0, 84.0], 2_000_000)   # 82 against 71.5 +- 5.1
+    fake_run(tmp_path, "maze/y", "smm", "", [89.0, 90.0], 2_000_000)           # 89.5 against 89.2 +- 5.8
+    fake_run(tmp_path, "maze/empty", "diayn", "", [100.0, 100.0, 99.0], 2_000_000)  # the paper's has no spread
+    fake_run(tmp_path, "maze/s", "disco-dance", "", [50.0], 500_000)           # one seed, short of the budget
+    fake_run(tmp_path, "maze/s", "diayn", "", [40.0, 41.0], 2_000_000, skills=20)  # no paper cell: not listed
+    mean = fake_run(tmp_path, "maze/y", "aps", "", [92.0, 92.0], 2_000_000)    # within the paper's sampled
+    summary = json.loads((mean / "eval.json").read_text())
+    protocols = {"sampled": {"coverage": [92.0, 92.0]}, "policy-mean": {"coverage": [70.0, 72.0]}}
+    (mean / "eval.json").write_text(json.dumps({**summary, "protocols": protocols}))
+    gaps = tables.paper_gaps(tables.collect(tmp_path), tables.collect(tmp_path, actions="policy-mean"))
+    found = {(g.column, g.row, g.actions): g for g in gaps}
+    assert set(found) == {("W", "DIAYN", "sampled"), ("Empty", "DIAYN", "sampled"), ("S", "DISCO-DANCE", "sampled"),
+                          ("Y", "APS", "policy-mean")}
+    w = found[("W", "DIAYN", "sampled")]
+    assert w.in_paper_stds == pytest.approx(10.5 / 5.1)
+    # Welch by hand: t = 10.5 / sqrt(2^2 / 3 + 5.1^2 / 10) = 5.294, df = (v1 + v2)^2 / (v1^2 / 2 + v2^2 / 9) = 9.4
+    assert w.test.t == pytest.approx(10.5 / (4 / 3 + 5.1 ** 2 / 10) ** 0.5)
+    assert found[("Empty", "DIAYN", "sampled")].in_paper_stds == -float("inf")
+    assert found[("S", "DISCO-DANCE", "sampled")].test is None
+    md = tables.gaps_table(gaps)
+    assert "| Table 1(a) | W, DIAYN | sampled | 82.0 ± 2.0 [3] | 71.5 ± 5.1 | +2.1 | t = 5.29 (df 9.4), p < 0.001 |" in md
+    assert "| S, DISCO-DANCE | sampled | 50.0 ± 0.0† [1, 500k] | 88.5 ± 6.5 | -6.0 | one seed: no test |" in md  # the paper: 6.45
+    assert "| Empty, DIAYN | sampled | 99.7 ± 0.6 [3] | 100.0 ± 0.0 | -∞ |" in md
+    assert tables.gaps_table([]) is None
+    assert main(["table", str(tmp_path), "--out", str(tmp_path / "t")]) == 0
+    assert (tmp_path / "t/gaps.md").read_text().startswith(md)
 
 
 def test_table_step_labels_have_three_significant_figures():

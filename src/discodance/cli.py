@@ -397,6 +397,13 @@ def cmd_table(args) -> int:
         (out / f"{name}.tex").write_text(make(cells, latex=True, mean_cells=mean_cells) + "\n")
         print(f"{title}\n\n{markdown}")
         written += [f"{name}.md", f"{name}.tex"]
+    gaps = tables.gaps_table(tables.paper_gaps(cells, mean_cells))
+    (out / "gaps.md").unlink(missing_ok=True)
+    if gaps:
+        markdown = f"{gaps}\n\n{tables.GAPS_NOTE}\n"
+        (out / "gaps.md").write_text(markdown)
+        print(f"Cells more than one of the paper's standard deviations from its mean\n\n{markdown}")
+        written.append("gaps.md")
     print(f"wrote {out}/" + ", ".join(written))
     return 0
 

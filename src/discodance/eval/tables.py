@@ -12,11 +12,13 @@ its coverage.csv.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 from discodance.core.rundir import CONFIG, COVERAGE, EVAL
-from discodance.eval import paper
+from discodance.eval import paper, stats
 from discodance.eval.summary import at_budget, evaluations, mean_std
 from discodance.config import flatten, migrate
 from discodance.presets import run_label
@@ -237,25 +239,35 @@ def _maze_name(maze: str) -> str:
 OLD_RULE = " [paper-rule]"
 
 
-def table1(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
-    """Table 1(a), the 2D mazes; None without runs on them."""
+def _table1_spec(cells, mean_cells):
     if not any(maze in paper.TABLE1_MAZES for maze, _ in set(cells) | set(mean_cells or {})):
         return None
     rows = {m: paper.NAMES[m] for m in paper.TABLE1_METHODS}
     rows["disco-dance" + OLD_RULE] = paper.NAMES["disco-dance"] + " (the paper's text of the growth rule)"
     cols = {m: _maze_name(m) for m in paper.TABLE1_MAZES}
-    return render(cells, rows, cols, lambda r, c: paper.TABLE1.get(r.removesuffix(OLD_RULE), {}).get(c), latex,
-                  mean_cells)
+    return rows, cols, lambda r, c: paper.TABLE1.get(r.removesuffix(OLD_RULE), {}).get(c)
 
 
-def table2(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
-    """Table 2, DISCO-DANCE's components on Bottleneck; None without runs there."""
+def table1(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
+    """Table 1(a), the 2D mazes; None without runs on them."""
+    return _rendered(_table1_spec(cells, mean_cells), cells, latex, mean_cells)
+
+
+def _table2_spec(cells, mean_cells):
     if not any(maze == "bottleneck" for maze, _ in set(cells) | set(mean_cells or {})):
         return None
     rows = dict(paper.TABLE2_ROWS)
     rows.update({k + OLD_RULE: v + " (the paper's growth rule)" for k, v in paper.TABLE2_ROWS.items() if k != "diayn"})
-    return render(cells, rows, {"bottleneck": "Bottleneck"},
-                  lambda r, c: paper.TABLE2.get(r.removesuffix(OLD_RULE)), latex, mean_cells)
+    return rows, {"bottleneck": "Bottleneck"}, lambda r, c: paper.TABLE2.get(r.removesuffix(OLD_RULE))
+
+
+def table2(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
+    """Table 2, DISCO-DANCE's components on Bottleneck; None without runs there."""
+    return _rendered(_table2_spec(cells, mean_cells), cells, latex, mean_cells)
+
+
+def _rendered(spec, cells, latex, mean_cells) -> str | None:
+    return None if spec is None else render(cells, *spec, latex, mean_cells)
 
 
 # The CPU-sized preset of the Ant and DMC runs (presets.VARIANTS["cpu"]): its rows are named as such.
@@ -273,24 +285,30 @@ def _ant_rows(cells, methods, names, mazes) -> dict:
     return rows
 
 
-def table1b(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
-    """Table 1(b), the Ant mazes: the paper's preset's rows and the cpu preset's, each beside the
-    paper's number; None without Ant runs."""
+def _table1b_spec(cells, mean_cells):
     if not any(maze in paper.ANT_MAZES for maze, _ in cells):
         return None
     rows = _ant_rows(cells, paper.TABLE1_METHODS, paper.NAMES, paper.ANT_MAZES)
-    return render(cells, rows, {m: "Ant " + m.partition("/")[2].capitalize().replace("Pi", "Π")
-                                for m in paper.ANT_MAZES},
-                  lambda r, c: paper.TABLE1B.get(r.removesuffix(CPU), {}).get(c), latex, mean_cells)
+    cols = {m: "Ant " + m.partition("/")[2].capitalize().replace("Pi", "Π") for m in paper.ANT_MAZES}
+    return rows, cols, lambda r, c: paper.TABLE1B.get(r.removesuffix(CPU), {}).get(c)
+
+
+def table1b(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
+    """Table 1(b), the Ant mazes: the paper's preset's rows and the cpu preset's, each beside the
+    paper's number; None without Ant runs."""
+    return _rendered(_table1b_spec(cells, mean_cells), cells, latex, mean_cells)
+
+
+def _table3_spec(cells, mean_cells):
+    if not any(maze == "ant/pi" and label.removesuffix(CPU) in paper.TABLE3 for maze, label in cells):
+        return None
+    rows = _ant_rows(cells, paper.TABLE3_ROWS, paper.TABLE3_ROWS, ("ant/pi",))
+    return rows, {"ant/pi": "Ant Π"}, lambda r, c: paper.TABLE3.get(r.removesuffix(CPU))
 
 
 def table3(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
     """Table 3: DIAYN and LSD with and without the guide reward on Ant Π; None without its runs."""
-    if not any(maze == "ant/pi" and label.removesuffix(CPU) in paper.TABLE3 for maze, label in cells):
-        return None
-    rows = _ant_rows(cells, paper.TABLE3_ROWS, paper.TABLE3_ROWS, ("ant/pi",))
-    return render(cells, rows, {"ant/pi": "Ant Π"}, lambda r, c: paper.TABLE3.get(r.removesuffix(CPU)), latex,
-                  mean_cells)
+    return _rendered(_table3_spec(cells, mean_cells), cells, latex, mean_cells)
 
 
 def _in_paper_tables(maze: str, label: str) -> bool:
@@ -312,3 +330,81 @@ def others(cells, latex: bool = False, mean_cells: dict | None = None) -> str | 
     mazes += sorted({maze for maze, _ in keys} - set(mazes))
     mean = None if mean_cells is None else {key: cell for key, cell in mean_cells.items() if key in keys}
     return render({key: cells[key] for key in keys}, rows, {m: _maze_name(m) for m in mazes}, None, latex, mean)
+
+
+# ---- cells off the paper's ----------------------------------------------------------------
+PAPER_TABLES = (("Table 1(a)", _table1_spec), ("Table 2", _table2_spec), ("Table 1(b)", _table1b_spec),
+                ("Table 3", _table3_spec))
+
+
+class Gap(NamedTuple):
+    table: str
+    row: str
+    column: str
+    actions: str                 # "sampled" or "policy-mean"
+    cell: Cell
+    reported: tuple[float, float]  # the paper's mean and std (over paper.SEEDS)
+
+    @property
+    def in_paper_stds(self) -> float:
+        """Our mean's distance from the paper's in its standard deviations (inf where it has none)."""
+        difference = self.cell.stats[0] - self.reported[0]
+        return difference / self.reported[1] if self.reported[1] > 0 else math.copysign(math.inf, difference)
+
+    @property
+    def test(self) -> stats.Welch | None:
+        """Welch's test against the paper's cell; None for a single seed."""
+        ours = stats.summary(self.cell.coverage)
+        return stats.welch(*ours, *self.reported, paper.SEEDS) if ours[2] > 1 else None
+
+
+def paper_gaps(cells, mean_cells: dict | None = None) -> list[Gap]:
+    """Every cell of the paper's tables whose mean differs from the paper's by more than one of
+    the paper's standard deviations, under each protocol: the criterion a reproduction is read
+    by. A paper cell without spread (100.0 +- 0.0) counts any difference."""
+    gaps = []
+    protocols = [("sampled", cells)] + ([("policy-mean", mean_cells)] if mean_cells is not None else [])
+    for table, make_spec in PAPER_TABLES:
+        spec = make_spec(cells, mean_cells)
+        if spec is None:
+            continue
+        rows, columns, paper_numbers = spec
+        for actions, source in protocols:
+            for col, col_name in columns.items():
+                for row, row_name in rows.items():
+                    reported = paper_numbers(row, col)
+                    if reported is not None and (col, row) in source and \
+                            abs(source[(col, row)].stats[0] - reported[0]) > reported[1] + 1e-9:
+                        gaps.append(Gap(table, row_name, col_name, actions, source[(col, row)], reported))
+    return gaps
+
+
+GAPS_NOTE = ("Every cell of the paper's tables whose mean is more than one of the paper's standard deviations "
+             "from the paper's mean (any difference where the paper's has no spread), under each protocol, "
+             "marked as in the tables; Welch's two-sided t-test from both cells' summary statistics, the "
+             "paper's over its 10 seeds. With 3 seeds a non-significant test is no evidence of agreement "
+             "(docs/reproduction.md, \"What 3 seeds can show\").")
+
+
+def _test_text(test: stats.Welch | None) -> str:
+    if test is None:
+        return "one seed: no test"
+    if math.isnan(test.t):
+        return "no spread on either side: no test"
+    p = "p < 0.001" if test.p < 0.001 else f"p = {test.p:.3f}"
+    return f"t = {test.t:.2f} (df {test.df:.1f}), {p}"
+
+
+def gaps_table(gaps: list[Gap]) -> str | None:
+    """The gaps as a Markdown table; None without any."""
+    if not gaps:
+        return None
+    lines = ["| table | cell | actions | ours | paper | off by (paper stds) | Welch's test |",
+             "|---|---|---|---|---|---|---|"]
+    for g in gaps:
+        off = g.in_paper_stds
+        off_text = f"{off:+.1f}" if math.isfinite(off) else ("+∞" if off > 0 else "-∞")
+        ours = _cell_text({0: g.cell}, 0, set(), latex=False)
+        lines.append(f"| {g.table} | {g.column}, {g.row} | {g.actions} | {ours} | {_fmt(*g.reported)} | "
+                     f"{off_text} | {_test_text(g.test)} |")
+    return "\n".join(lines)
