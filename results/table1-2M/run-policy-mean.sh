@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Seeds 3-5 of the Table 1(a) cells whose checkpoints were gone before the policy-mean protocol
-# could be evaluated (docs/reproduction.md, "Under the one protocol"): the same preset and budget
+# could be evaluated (docs/reproduction.md, "Table 1(a) under the one protocol"): the same preset and budget
 # (2M), into the same sweep as seeds-3-5 beside the cell's seeds-0-2, so each cell gets 6 seeds
 # sampled and 3 under the policy mean (the final evaluation of a run reports both). One sweep after the other on core ${CORE:-0}, in the
 # order the table needs them (APS on S and DIAYN on W first: their sampled cells are the ones
