@@ -6,7 +6,8 @@ The best mean of a column is bold (ties: all of them). A cell is marked when it 
 (-), when its runs stopped short of the paper's budget (dagger, with their env steps), and with
 its seed count. Runs with settings other than their preset's, or evaluated under another
 protocol, are cells of their own. ``collect(..., at=N)`` reads every run at one budget N from
-its coverage.csv.
+its coverage.csv. ``paper_gaps`` lists the cells more than one of the paper's standard
+deviations from the paper's mean (gaps.md).
 """
 
 from __future__ import annotations
