@@ -250,6 +250,13 @@ def test_the_finetuning_tables_and_rliable_aggregates_from_run_directories(tmp_p
     np.testing.assert_allclose(points["scratch"][1], np.mean([0.6, 0.5, 0.7, 0.1, 0.2, 0.3]))
     assert (intervals["scratch"][0] <= points["scratch"] + 1e-9).all() and \
         (points["scratch"] <= intervals["scratch"][1] + 1e-9).all()
+    # the intervals are the seed's, whatever NumPy's global generator did before, and leave it as it was
+    np.random.seed(1)
+    before = np.random.get_state()[1].copy()
+    again = downstream.aggregates(matrices, reps=200)[1]
+    np.testing.assert_array_equal(np.random.get_state()[1], before)
+    np.random.rand(5)
+    np.testing.assert_array_equal(downstream.aggregates(matrices, reps=200)[1]["scratch"], again["scratch"])
     assert main(["table", str(tmp_path)]) == 0 and (tmp_path / "finetune.md").exists()
     assert main(["plot", str(tmp_path)]) == 0
     assert (tmp_path / "finetune-profiles.png").exists() and (tmp_path / "finetune-profiles-aggregates.png").exists()

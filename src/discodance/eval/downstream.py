@@ -124,9 +124,17 @@ def aggregates(matrices: dict[str, np.ndarray], reps: int = 2000, seed: int = 0)
         return np.array([metrics.aggregate_iqm(x), metrics.aggregate_mean(x), metrics.aggregate_median(x),
                          metrics.aggregate_optimality_gap(x)])
 
-    with warnings.catch_warnings():  # (rliable hands arch a RandomState the way arch now deprecates)
-        warnings.simplefilter("ignore", FutureWarning)
-        return rly.get_interval_estimates(matrices, fn, reps=reps, random_state=np.random.RandomState(seed))
+    # rliable's stratified bootstrap draws its indices from NumPy's global generator and ignores
+    # its random_state, so the intervals are reproducible only with that generator seeded: seeded
+    # here and restored after, leaving the caller's random state as it was.
+    saved = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        with warnings.catch_warnings():  # (rliable hands arch a RandomState the way arch now deprecates)
+            warnings.simplefilter("ignore", FutureWarning)
+            return rly.get_interval_estimates(matrices, fn, reps=reps, random_state=np.random.RandomState(seed))
+    finally:
+        np.random.set_state(saved)
 
 
 def aggregates_table(matrices) -> str | None:

@@ -46,8 +46,15 @@ def summary(values) -> tuple[float, float, int]:
     return float(values.mean()), float(values.std(ddof=1)) if len(values) > 1 else 0.0, len(values)
 
 
+def statistic(result: Welch) -> str:
+    """t, degrees of freedom and p, or why there is no test."""
+    if np.isnan(result.t):
+        return "no spread on either side, so no test"
+    p = "p < 0.001" if result.p < 0.001 else f"p = {result.p:.3f}"
+    return f"t = {result.t:.2f} (df {result.df:.1f}), {p}"
+
+
 def describe(result: Welch) -> str:
     """One line: the difference, t, degrees of freedom and p."""
-    if np.isnan(result.t):
-        return f"difference {result.difference:+.2f}; no spread on either side, so no test"
-    return f"difference {result.difference:+.2f}, Welch's t = {result.t:.2f} (df {result.df:.1f}), p = {result.p:.3f}"
+    return f"difference {result.difference:+.2f}, Welch's {statistic(result)}" if not np.isnan(result.t) else \
+        f"difference {result.difference:+.2f}; {statistic(result)}"

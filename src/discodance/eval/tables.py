@@ -151,11 +151,13 @@ def _fmt(mean: float, std: float) -> str:
 
 
 def _cell_text(cells, key, best, latex: bool) -> str:
-    if key not in cells:
-        return "–"
-    cell = cells[key]
+    return "–" if key not in cells else _one_cell_text(cells[key], key in best, latex)
+
+
+def _one_cell_text(cell: Cell, bold: bool, latex: bool) -> str:
+    """``mean ± std`` (bold if asked), the dagger and budget of a short cell, its seed count."""
     text = _fmt(*cell.stats)
-    if key in best:
+    if bold:
         text = f"\\textbf{{{text}}}" if latex else f"**{text}**"
     marks = ("$^\\dagger$" if latex else "†") if cell.short else ""
     budget = f", {_steps_span(cell)}" if cell.short else ""
@@ -355,8 +357,8 @@ class Gap(NamedTuple):
     @property
     def test(self) -> stats.Welch | None:
         """Welch's test against the paper's cell; None for a single seed."""
-        ours = stats.summary(self.cell.coverage)
-        return stats.welch(*ours, *self.reported, paper.SEEDS) if ours[2] > 1 else None
+        n = len(self.cell.coverage)
+        return stats.welch(*self.cell.stats, n, *self.reported, paper.SEEDS) if n > 1 else None
 
 
 def paper_gaps(cells, mean_cells: dict | None = None) -> list[Gap]:
@@ -387,15 +389,6 @@ GAPS_NOTE = ("Every cell of the paper's tables whose mean is more than one of th
              "(docs/reproduction.md, \"What 3 seeds can show\").")
 
 
-def _test_text(test: stats.Welch | None) -> str:
-    if test is None:
-        return "one seed: no test"
-    if math.isnan(test.t):
-        return "no spread on either side: no test"
-    p = "p < 0.001" if test.p < 0.001 else f"p = {test.p:.3f}"
-    return f"t = {test.t:.2f} (df {test.df:.1f}), {p}"
-
-
 def gaps_table(gaps: list[Gap]) -> str | None:
     """The gaps as a Markdown table; None without any."""
     if not gaps:
@@ -405,7 +398,7 @@ def gaps_table(gaps: list[Gap]) -> str | None:
     for g in gaps:
         off = g.in_paper_stds
         off_text = f"{off:+.1f}" if math.isfinite(off) else ("+∞" if off > 0 else "-∞")
-        ours = _cell_text({0: g.cell}, 0, set(), latex=False)
-        lines.append(f"| {g.table} | {g.column}, {g.row} | {g.actions} | {ours} | {_fmt(*g.reported)} | "
-                     f"{off_text} | {_test_text(g.test)} |")
+        test = "one seed: no test" if g.test is None else stats.statistic(g.test)
+        lines.append(f"| {g.table} | {g.column}, {g.row} | {g.actions} | {_one_cell_text(g.cell, False, False)} | "
+                     f"{_fmt(*g.reported)} | {off_text} | {test} |")
     return "\n".join(lines)
