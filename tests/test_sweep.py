@@ -13,6 +13,7 @@ import pytest
 
 from discodance import sweep
 from discodance.cli import build_parser, main, panel_groups
+from discodance.core import rundir
 from discodance.core.errors import ConfigError
 from discodance.eval import tables
 from discodance.presets import resolve, run_label, settings_changed
@@ -87,6 +88,36 @@ def test_a_sweep_refuses_a_run_folder_made_with_other_settings(tmp_path):
     with pytest.raises(ConfigError, match="asks for skills=25"):
         sweep._prepare(other, tmp_path)
     assert (run / "eval.json").exists()  # nothing cleared
+
+
+def test_a_sweep_leaves_a_run_another_process_is_training_to_it(tmp_path, capsys):
+    """Two sweeps over one folder: a run whose lock is held is neither cleared (a run that has
+    not written its first checkpoint looks like a crashed one) nor started twice."""
+    spec = sweep.expand(["diayn"], ["maze/s"], seeds=1, steps=1000)[0]
+    run = tmp_path / spec.relpath
+    run.mkdir(parents=True)
+    (run / "config.json").write_text(json.dumps(resolve("maze/s", "diayn", {"steps": 1000}).to_dict()))
+    started = []
+
+    class Recording:
+        def run(self, jobs, on_event):
+            started.extend(jobs)
+            return {}
+
+    held = rundir.RunLock(run).acquire()  # (flock: a second open file conflicts, in this process too)
+    try:
+        assert rundir.lock_holder(run).startswith(f"pid {os.getpid()} on host")
+        assert sweep._prepare(spec, tmp_path) == "busy"
+        result = sweep.run_sweep([spec], tmp_path, Recording(), progress=False)
+        assert result["busy"] == [spec] and not started
+        assert main(["sweep", "--methods", "diayn", "--envs", "maze/s", "--seeds", "1", "--steps", "1000",
+                     "--out", str(tmp_path), "--no-progress"]) == 0
+        assert f"in use by another process, left to it: {spec.relpath}" in capsys.readouterr().out
+        assert (run / "config.json").exists()
+    finally:
+        held.release()
+    assert rundir.lock_holder(run) is None
+    assert sweep._prepare(spec, tmp_path) == "new" and not run.exists()  # its holder gone, no checkpoint: cleared
 
 
 def test_settings_changed_from_the_preset():

@@ -350,9 +350,12 @@ def cmd_sweep(args) -> int:
                else sweep.LocalBackend(args.workers))
     result = sweep.run_sweep(specs, args.out, backend, progress=not args.no_progress)
     print(f"sweep {args.out}: {len(result['done'])} of {len(specs)} runs complete "
-          f"({len(result['skipped'])} already were), {len(result['failed'])} failed")
+          f"({len(result['skipped'])} already were), {len(result['failed'])} failed"
+          + (f", {len(result['busy'])} in use by another process" if result["busy"] else ""))
     for spec, code, log in result["failed"]:
         print(f"  failed: {spec.relpath} (exit {code}), log {log}")
+    for spec in result["busy"]:
+        print(f"  in use by another process, left to it: {spec.relpath}")
     if result["stopped"]:
         print(f"sweep interrupted: {len(result['interrupted'])} running run(s) stopped, each at its last "
               f"checkpoint; run the same command again to go on")

@@ -142,8 +142,12 @@ def _check_settings(spec: RunSpec, run_dir: Path) -> None:
 
 
 def _prepare(spec: RunSpec, sweep_dir: Path) -> str:
-    """The run's state; a directory left without checkpoint by a crash is cleared to start anew."""
+    """The run's state; a directory left without checkpoint by a crash is cleared to start anew.
+    'busy': another process is training the run (its lock is held: another sweep over the same
+    folder, say), which is left to it, untouched."""
     run_dir = Path(sweep_dir) / spec.relpath
+    if rundir.lock_holder(run_dir) is not None:
+        return "busy"
     _check_settings(spec, run_dir)
     state = run_state(run_dir, spec.budget())
     if state == "new" and run_dir.exists():
@@ -342,13 +346,16 @@ def _stop_requests():
 
 def run_sweep(specs: list[RunSpec], sweep_dir: Path, backend, progress: bool = True) -> dict:
     """Advance every run of the sweep; returns {'done': [...], 'failed': [(spec, code, log)],
-    'skipped': [...], 'interrupted': [...]} ('stopped': True if the sweep was stopped early)."""
+    'skipped': [...], 'busy': [...], 'interrupted': [...]} ('stopped': True if the sweep was
+    stopped early). 'busy' runs were being trained by another process when the sweep began, and
+    are left to it."""
     sweep_dir = Path(sweep_dir)
     sweep_dir.mkdir(parents=True, exist_ok=True)
     _record(sweep_dir, specs)
     states = {spec: _prepare(spec, sweep_dir) for spec in specs}
-    todo = [(spec, states[spec], sweep_dir) for spec in specs if states[spec] != "done"]
+    todo = [(spec, states[spec], sweep_dir) for spec in specs if states[spec] in ("new", "resume")]
     already = [spec for spec in specs if states[spec] == "done"]
+    busy = [spec for spec in specs if states[spec] == "busy"]
     display = SweepProgress(len(specs), len(already), enabled=progress)
     failed, finished, interrupted = [], list(already), []
 
@@ -376,7 +383,8 @@ def run_sweep(specs: list[RunSpec], sweep_dir: Path, backend, progress: bool = T
     except KeyboardInterrupt:
         stopped = True
     display.close()
-    return {"done": finished, "failed": failed, "skipped": already, "interrupted": interrupted, "stopped": stopped}
+    return {"done": finished, "failed": failed, "skipped": already, "busy": busy, "interrupted": interrupted,
+            "stopped": stopped}
 
 
 def _record(sweep_dir: Path, specs: list[RunSpec]) -> None:

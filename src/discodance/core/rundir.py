@@ -111,6 +111,21 @@ def _number(text: str):
             return text
 
 
+def lock_holder(run_dir: Path) -> str | None:
+    """Who holds the run directory's lock (its holder's line), or None when no process does."""
+    path = Path(run_dir) / LOCK
+    if not path.exists():
+        return None
+    fd = os.open(path, os.O_RDWR)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        return os.read(fd, 4096).decode(errors="replace").strip() or "another process"
+    finally:
+        os.close(fd)  # and with it the lock, where this call took it
+    return None
+
+
 class RunLock:
     """An exclusive lock on a run directory for as long as a process writes it.
 
