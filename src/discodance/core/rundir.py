@@ -116,7 +116,7 @@ def lock_holder(run_dir: Path) -> str | None:
     path = Path(run_dir) / LOCK
     if not path.exists():
         return None
-    fd = os.open(path, os.O_RDWR)
+    fd = os.open(path, os.O_RDONLY)  # (flock needs no write access: a folder read-only to us is fine)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
