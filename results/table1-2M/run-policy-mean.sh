@@ -7,9 +7,12 @@
 # more than a paper std above the paper's); rerun to resume (checkpoints every 100k).
 #   bash results/table1-2M/run-policy-mean.sh                 # every cell below
 #   bash results/table1-2M/run-policy-mean.sh aps:maze/s      # one
+#   PER_RUN=1 bash results/table1-2M/run-policy-mean.sh smm:maze/empty   # one, a run per seed (seeds-3-3, ...):
+#       a third of the time each, so a cell can be shared out over cores or afternoons (SMM's 3 seeds
+#       together take about 3 h on a slow day)
 set -e
 CELLS=${*:-aps:maze/s diayn:maze/w diayn:maze/y diayn:maze/s smm:maze/empty aps:maze/empty diayn:maze/empty}
 for cell in $CELLS; do
   taskset -c "${CORE:-0}" discodance sweep --methods "${cell%%:*}" --envs "${cell#*:}" --first-seed 3 --seeds 3 \
-      --workers 1 --no-progress --out results/table1-2M
+      --seeds-per-run "${PER_RUN:-3}" --workers 1 --no-progress --out results/table1-2M
 done
