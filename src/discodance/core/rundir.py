@@ -111,6 +111,15 @@ def _number(text: str):
             return text
 
 
+def _flock_or_holder(fd: int) -> str | None:
+    """Take the exclusive lock on ``fd``'s file: None if taken, else who holds it (its line)."""
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        return os.read(fd, 4096).decode(errors="replace").strip() or "another process"
+    return None
+
+
 def lock_holder(run_dir: Path) -> str | None:
     """Who holds the run directory's lock (its holder's line), or None when no process does."""
     path = Path(run_dir) / LOCK
@@ -118,12 +127,9 @@ def lock_holder(run_dir: Path) -> str | None:
         return None
     fd = os.open(path, os.O_RDONLY)  # (flock needs no write access: a folder read-only to us is fine)
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        return os.read(fd, 4096).decode(errors="replace").strip() or "another process"
+        return _flock_or_holder(fd)
     finally:
         os.close(fd)  # and with it the lock, where this call took it
-    return None
 
 
 class RunLock:
@@ -140,10 +146,8 @@ class RunLock:
 
     def acquire(self) -> "RunLock":
         fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            holder = os.read(fd, 4096).decode(errors="replace").strip() or "another process"
+        holder = _flock_or_holder(fd)
+        if holder is not None:
             os.close(fd)
             raise RunLocked(f"{self.path.parent} is in use by {holder}: two processes writing one run "
                             f"would interleave its checkpoints and tables. Wait for that process to end "
