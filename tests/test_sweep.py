@@ -297,7 +297,7 @@ def test_the_ant_tables_name_the_cpu_preset_and_mark_its_budget(tmp_path):
     t1b = tables.table1b(cells)
     row = {line.split(" | ")[0].strip("| "): line for line in t1b.splitlines()[2:]}
     assert "**22.0 ± 2.8**† [2, 300k]" in row["DISCO-DANCE (cpu preset)"] and "39.0 ± 4.8" in row["DISCO-DANCE (cpu preset)"]
-    assert "**40.0 ± 0.0**† [1, 300k]" in row["DIAYN (cpu preset)"] and "SMM (cpu preset)" not in row  # no SMM runs
+    assert "**40.0**† [1, 300k]" in row["DIAYN (cpu preset)"] and "SMM (cpu preset)" not in row  # no SMM runs
     t3 = tables.table3(cells)
     assert "LSD + r_guide (cpu preset) | **31.0 ± 1.7**† [3, 300k] | 45.8 ± 3.3" in t3
     assert "DIAYN (cpu preset)" not in t3  # its only run is on U
@@ -323,7 +323,7 @@ def test_table_keeps_runs_with_changed_settings_out_of_the_preset_cell(tmp_path)
     rows = {line.split(" | ")[0].strip("| "): line for line in md.splitlines()[2:]}
     assert md.splitlines()[0] == "| method | S |"  # only the mazes these runs are on; ours only
     assert set(rows) == {"disco-dance (skills=20)", "disco-dance+release", "disco-dance (priority_floor=0.3)"}
-    assert "**85.0 ± 7.1** [2]" in rows["disco-dance (skills=20)"] and "70.0 ± 0.0 [1]" in rows["disco-dance+release"]
+    assert "**85.0 ± 7.1** [2]" in rows["disco-dance (skills=20)"] and "70.0 [1]" in rows["disco-dance+release"]
     latex = tables.others(cells, latex=True)
     assert "\\begin{tabular}{lr}" in latex
     # the labels' underscores are LaTeX's subscript character: escaped, or the .tex does not compile
@@ -372,7 +372,7 @@ def test_table_at_one_budget_from_coverage_csv(tmp_path):
     assert cells[("bottleneck", "diayn")].env_steps == 200_000
     assert cells[("bottleneck", "smm")].env_steps == 100_000
     md = tables.table1(cells)
-    assert "**48.0 ± 2.8**† [2, 200k]" in md and "30.0 ± 0.0† [1, 100k]" in md
+    assert "**48.0 ± 2.8**† [2, 200k]" in md and "30.0† [1, 100k]" in md
     assert "200,000 env steps" in tables.note(200_000)
     assert tables.collect(tmp_path) == {}  # no eval.json: no finished runs
 
@@ -425,7 +425,7 @@ def test_cells_more_than_one_paper_std_off_are_listed_with_welchs_test(tmp_path,
     assert found[("S", "DISCO-DANCE", "sampled")].test is None
     md = tables.gaps_table(gaps)
     assert "| Table 1(a) | W, DIAYN | sampled | 82.0 ± 2.0 [3] | 71.5 ± 5.1 | +2.1 | t = 5.29 (df 9.4), p < 0.001 |" in md
-    assert "| S, DISCO-DANCE | sampled | 50.0 ± 0.0† [1, 500k] | 88.5 ± 6.5 | -6.0 | one seed: no test |" in md  # the paper: 6.45
+    assert "| S, DISCO-DANCE | sampled | 50.0† [1, 500k] | 88.5 ± 6.5 | -6.0 | one seed: no test |" in md  # the paper: 6.45
     assert "| Empty, DIAYN | sampled | 99.7 ± 0.6 [3] | 100.0 ± 0.0 | -∞ |" in md
     assert tables.gaps_table([]) is None
     assert main(["table", str(tmp_path), "--out", str(tmp_path / "t")]) == 0

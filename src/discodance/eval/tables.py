@@ -155,8 +155,9 @@ def _cell_text(cells, key, best, latex: bool) -> str:
 
 
 def _one_cell_text(cell: Cell, bold: bool, latex: bool) -> str:
-    """``mean ± std`` (bold if asked), the dagger and budget of a short cell, its seed count."""
-    text = _fmt(*cell.stats)
+    """``mean ± std`` (bold if asked), the dagger and budget of a short cell, its seed count. A
+    cell of one seed shows its value alone: it has no spread to give."""
+    text = _fmt(*cell.stats) if len(cell.coverage) > 1 else f"{cell.stats[0]:.1f}"
     if bold:
         text = f"\\textbf{{{text}}}" if latex else f"**{text}**"
     marks = ("$^\\dagger$" if latex else "†") if cell.short else ""
@@ -225,7 +226,7 @@ def note(at: int | None = None) -> str:
 
 NOTE = ("Mean ± sample std over seeds of the final state coverage (%), every skill rolled out for the "
         "environment's episode length from a fresh reset, its actions sampled (ours) or the policy's mean "
-        "(ours, policy mean); [n] seeds; bold: best sampled mean of the column; † fewer env steps than the paper's budget (2M on the 5x5 mazes, 5M on Bottleneck and the Ant mazes), the "
+        "(ours, policy mean); [n] seeds (one seed: its value alone); bold: best sampled mean of the column; † fewer env steps than the paper's budget (2M on the 5x5 mazes, 5M on Bottleneck and the Ant mazes), the "
         "cell's env steps per seed given after its seed count (fewest–most where its seeds differ); – no runs. "
         "The paper reports 10 seeds.")
 
