@@ -157,7 +157,8 @@ def _cell_text(cells, key, best, latex: bool) -> str:
 def _one_cell_text(cell: Cell, bold: bool, latex: bool) -> str:
     """``mean ± std`` (bold if asked), the dagger and budget of a short cell, its seed count. A
     cell of one seed shows its value alone: it has no spread to give."""
-    text = _fmt(*cell.stats) if len(cell.coverage) > 1 else f"{cell.stats[0]:.1f}"
+    mean, std = cell.stats
+    text = _fmt(mean, std) if len(cell.coverage) > 1 else f"{mean:.1f}"
     if bold:
         text = f"\\textbf{{{text}}}" if latex else f"**{text}**"
     marks = ("$^\\dagger$" if latex else "†") if cell.short else ""
