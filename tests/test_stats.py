@@ -32,3 +32,27 @@ def test_welch_against_a_published_cell_and_without_spread():
 def test_summary_is_mean_and_sample_std():
     assert summary([1.0, 2.0, 3.0]) == (2.0, 1.0, 3)
     assert summary([5.0]) == (5.0, 0.0, 1)
+
+
+def test_welch_script_names_a_bad_side_and_exits_non_zero(tmp_path):
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).parents[1] / "scripts" / "welch.py"
+    run = tmp_path / "seeds-0-2"
+    run.mkdir()
+    (run / "eval.json").write_text(json.dumps({"coverage": [60.0, 70.0, 80.0]}))
+
+    def call(*args):
+        return subprocess.run([sys.executable, str(script), *args], capture_output=True, text=True)
+
+    ok = call(str(run), "--", "paper:70.0,10.0,10")
+    assert ok.returncode == 0 and "70.00 ± 10.00 [3] vs 70.00 ± 10.00 [10]" in ok.stdout
+    log = tmp_path / "seeds-0-2.log"  # what a shell glob like seeds-* also picks up
+    log.write_text("")
+    bad = call(str(run), str(log), "--", "paper:70.0,10.0,10")
+    assert bad.returncode != 0 and "seeds-0-2.log: not a run directory" in bad.stderr and "Traceback" not in bad.stderr
+    spec = call(str(run), "--", "paper:70.0,10.0")
+    assert spec.returncode != 0 and "paper:MEAN,STD,N" in spec.stderr and "Traceback" not in spec.stderr
