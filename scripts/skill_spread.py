@@ -1,6 +1,7 @@
 """How spread out a run's skills are at its last evaluation (its rollouts.npz, or its checkpoint
 evaluated afresh, as `discodance plot` reads them): per seed, the number of distinct maze cells
-(centred on integer positions) the skills end in, and the median distance from each skill's mean
+(centred on integer positions) the skills end in, how many of those lie in Bottleneck's last,
+top-left room (x <= 3, y >= 6: a seed that crossed its second bottleneck), and the median distance from each skill's mean
 terminal position to the guide's; and the means over training of the guide reward, skill reward
 and share of guided samples (metrics.csv). Used to read Table 2's ablations
 (docs/reproduction.md).
@@ -32,9 +33,10 @@ def spread(run_dir: str) -> None:
         skills = np.flatnonzero(active[seed])
         ends = positions[seed, skills, :, -1, :]                   # (skills, episodes, 2)
         cells = {tuple(c) for c in np.rint(ends.reshape(-1, 2)).astype(int)}
+        last_room = sum(x <= 3 and y >= 6 for x, y in cells)
         guide_end = positions[seed, guides[seed], :, -1, :].mean(0)
         distance = np.linalg.norm(ends.mean(1) - guide_end, axis=-1)
-        print(f"{run_dir}  seed {seed}: {len(skills)} skills end in {len(cells)} cells; "
+        print(f"{run_dir}  seed {seed}: {len(skills)} skills end in {len(cells)} cells, {last_room} in the top-left room; "
               f"median distance of a skill's end to the guide's: {np.median(distance):.2f}")
 
 

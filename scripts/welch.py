@@ -21,8 +21,8 @@ def side(args: list[str]) -> tuple[float, float, int]:
         except ValueError:
             sys.exit(f"{args[0]}: a published cell is paper:MEAN,STD,N (e.g. paper:86.3,17.0,10)")
     missing = [run for run in args if not (Path(run) / "eval.json").is_file()]
-    if missing or not args:
-        sys.exit(f"{', '.join(missing) or 'an empty side'}: not a run directory with an eval.json; "
+    if missing:
+        sys.exit(f"{', '.join(missing)}: not a run directory with an eval.json; "
                  "pass run directories (.../seeds-A-B, after `discodance eval` or a finished run) or paper:MEAN,STD,N")
     return summary([c for run in args for c in cell_values(json.loads((Path(run) / "eval.json").read_text()))])
 

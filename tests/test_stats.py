@@ -1,6 +1,10 @@
 """Welch's test from summary statistics, against values worked by hand."""
 
+import json
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 from scipy import stats as scipy_stats
@@ -35,11 +39,6 @@ def test_summary_is_mean_and_sample_std():
 
 
 def test_welch_script_names_a_bad_side_and_exits_non_zero(tmp_path):
-    import json
-    import subprocess
-    import sys
-    from pathlib import Path
-
     script = Path(__file__).parents[1] / "scripts" / "welch.py"
     run = tmp_path / "seeds-0-2"
     run.mkdir()
