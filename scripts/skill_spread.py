@@ -30,15 +30,14 @@ def spread(run_dir: str) -> None:
         print(f"{run_dir}: no skill ends to read ({err})")
         return
     positions, active, guides = rollouts["positions"], rollouts["active"], rollouts["guides"]
-    for seed in range(positions.shape[0]):
-        label = run.cfg.seed + seed                                  # the seed metrics.csv names
-        skills = np.flatnonzero(active[seed])
-        ends = positions[seed, skills, :, -1, :]                   # (skills, episodes, 2)
+    for i, seed in enumerate(run.seeds):                            # the seeds metrics.csv names
+        skills = np.flatnonzero(active[i])
+        ends = positions[i, skills, :, -1, :]                      # (skills, episodes, 2)
         cells = {tuple(c) for c in np.rint(ends.reshape(-1, 2)).astype(int)}
         last_room = sum(x <= 3 and y >= 6 for x, y in cells)
-        guide_end = positions[seed, guides[seed], :, -1, :].mean(0)
+        guide_end = positions[i, guides[i], :, -1, :].mean(0)
         distance = np.linalg.norm(ends.mean(1) - guide_end, axis=-1)
-        print(f"{run_dir}  seed {label}: {len(skills)} skills end in {len(cells)} cells, {last_room} in the top-left room; "
+        print(f"{run_dir}  seed {seed}: {len(skills)} skills end in {len(cells)} cells, {last_room} in the top-left room; "
               f"median distance of a skill's end to the guide's: {np.median(distance):.2f}")
 
 
