@@ -93,3 +93,38 @@ def test_squashed_log_prob_is_a_density(action_range):
         - (jnp.log(action_range) + jnp.log(1 - jnp.tanh(u_s) ** 2)).sum()
     assert float(logp) == pytest.approx(float(expected), abs=1e-3)
     assert float(jnp.abs(a_s).max()) <= action_range
+
+
+def test_temperature_loss_by_hand():
+    """-log beta (log pi + H*): with log pi = (-3, -5) and H* = -4, the mean of log pi + H* is
+    -8, so the loss at log beta = log 0.5 is 8 log 0.5 and its gradient in log beta is 8
+    (= H(pi) - H* = 4 - (-4)): the entropy is above the target, so beta falls."""
+    from discodance.agents.sac import temperature_loss
+    log_pi = jnp.array([-3.0, -5.0])
+    loss, grad = jax.value_and_grad(temperature_loss)(jnp.log(0.5), log_pi, -4.0)
+    assert np.isclose(loss, 8 * np.log(0.5))
+    assert np.isclose(grad, 8.0)
+    assert jax.grad(temperature_loss)(0.0, jnp.array([5.0, 5.0]), -4.0) < 0  # entropy -5 < target: beta rises
+
+
+def test_tuned_temperature_follows_the_policy_entropy():
+    """One update with the temperature tuned: beta moves by Adam's first step (lr, against the
+    sign of H(pi) - H*); with it fixed, the agent carries no temperature and beta stays."""
+    from discodance.agents import sac
+    from discodance.core.types import Batch
+    k = jax.random.split(jax.random.PRNGKey(0), 4)
+    batch = Batch(obs=jax.random.normal(k[0], (16, 3)), action=jnp.zeros((16, 2)),
+                  next_obs=jax.random.normal(k[1], (16, 3)), skill=jnp.zeros((16,), jnp.int32), extra={})
+    reward_fn = lambda policy: (jnp.zeros(16), None)  # noqa: E731
+    for target, sign in ((-10.0, -1), (10.0, 1)):  # entropy above the target: beta falls; below: it rises
+        agent = sac.init_agent(k[2], k[3], 3, 2, 4, 8, 1e-2, tuned_entropy_coef=0.5)
+        settings = sac.SacSettings(lr=1e-2, discount=0.99, tau=0.005, entropy_coef=0.5, action_range=1.0,
+                                   target_entropy=target)
+        new, _, metrics = sac.update(agent, batch, reward_fn, k[0], settings)
+        assert np.isclose(metrics["entropy_coef"], 0.5)
+        assert np.isclose(new.temperature["log_beta"] - np.log(0.5), sign * 1e-2, rtol=1e-3)
+    fixed = sac.init_agent(k[2], k[3], 3, 2, 4, 8, 1e-2)
+    assert fixed.temperature is None
+    settings = sac.SacSettings(lr=1e-2, discount=0.99, tau=0.005, entropy_coef=0.5, action_range=1.0)
+    new, _, metrics = sac.update(fixed, batch, reward_fn, k[0], settings)
+    assert new.temperature is None and "entropy_coef" not in metrics

@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import json
+import math
 from dataclasses import dataclass
 
 from discodance import methods
@@ -30,6 +31,9 @@ class Config:
     # --- the run -------------------------------------------------------------------------
     env: str = "maze/bottleneck"
     """Environment name, e.g. maze/bottleneck or maze/path/to/map.txt."""
+    maze_sha256: str = ""
+    """A drawn maze's SHA-256 (set by the run, not by hand): the run trains on its copy of the map,
+    maze.txt in the run directory, which is checked against it; the env name's path is a record."""
     method: str = "disco-dance"
     """Skill-discovery method, one of the registry's (methods/__init__.py; `discodance train --help` lists them)."""
     variant: str = ""
@@ -69,7 +73,12 @@ class Config:
     tau: float = 0.005
     """Target-critic averaging rate per update."""
     entropy_coef: float = 0.2
-    """SAC's fixed entropy coefficient beta."""
+    """SAC's entropy coefficient beta: fixed, or where entropy_tuning is on, its initial value."""
+    entropy_tuning: bool = False
+    """Tune beta to a target entropy (SAC's automatic temperature) instead of fixing it."""
+    target_entropy: float = -0.5
+    """With entropy_tuning: the target entropy per action dimension in nats (the target is this
+    times |A|): -0.5 as LSD's and METRA's releases, -1 as SAC's paper."""
     replay_size: int = 1_000_000
     """Replay capacity in transitions."""
     update_every: int = 2
@@ -268,7 +277,30 @@ def build(values: dict) -> Config:
                               f"drop it or set --method {prefix}")
         own[field] = values.pop(key)
     check_keys(values)
-    return Config(**values, own=method.Settings(**own) if method.Settings else None)
+    for key, value in list(values.items()):
+        values[key] = _typed(key, value, FIELDS[key].type)
+    settings = method.Settings
+    if settings is not None:
+        kinds = {f.name: f.type for f in dataclasses.fields(settings)}
+        own = {key: _typed(f"{method.name}.{key}", value, kinds[key]) for key, value in own.items()}
+    return Config(**values, own=settings(**own) if settings else None)
+
+
+def _typed(key: str, value, kind):
+    """``value`` as a setting of type ``kind`` (its name or the type), or a ConfigError: a
+    config.json is data and may hold anything (a string for a number, a list, null)."""
+    kind = kind if isinstance(kind, str) else kind.__name__
+    if kind == "bool" and isinstance(value, bool) or kind == "str" and isinstance(value, str):
+        return value
+    if kind == "int" and isinstance(value, int) and not isinstance(value, bool):
+        return value
+    if kind == "int" and isinstance(value, float) and value.is_integer():
+        return int(value)
+    if kind == "float" and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    if kind in ("int", "float", "bool", "str"):
+        raise ConfigError(f"setting {key}={value!r}: expected {kind}, got {type(value).__name__}")
+    return value
 
 
 def field_docs() -> dict[str, str]:
@@ -344,7 +376,7 @@ def parse_value(key: str, text: str):
         if kind == "float":
             return float(text)
         return text
-    except ValueError:
+    except (ValueError, OverflowError):
         raise ConfigError(f"setting {key}={text!r}: expected {kind}") from None
 
 
@@ -359,11 +391,47 @@ def apply_overrides(values: dict, pairs: list[str]) -> dict:
     return out
 
 
+# The largest value each size may take, and why: checked where a setting is parsed, before any
+# program is built (the memory check, train/memory.py, then bounds what the sizes hold together).
+# Env-step counters are 32-bit integers of the compiled state: a budget must leave room for the
+# chunk and guide search that may overshoot it.
+MAX_STEPS = 2_000_000_000
+LIMITS = {
+    "steps": (MAX_STEPS, "the compiled state counts env steps in 32-bit integers"),
+    "seeds": (1024, "the seeds are vmapped in one process; run more as a sweep (--seeds-per-run)"),
+    "hidden_dim": (16384, "the paper's widest network is 1,024"),
+    "batch_size": (1 << 20, "a larger batch than 2^20 transitions per update"),
+    "skills": (100_000, "a skill set larger than this"),
+    "max_skills": (100_000, "a skill set larger than this"),
+    "episode_length": (1_000_000, "an episode longer than this"),
+    "check_every": (10_000_000, "the growth rule is checked between chunks of this many steps"),
+    "seed_steps": (MAX_STEPS, "the compiled state counts env steps in 32-bit integers"),
+}
+# Any other int setting: a 32-bit integer of the compiled program.
+INT_LIMIT = (2**31 - 1, "the compiled program holds it as a 32-bit integer")
+
+
 def _validate(cfg: Config) -> None:
     """The rules of the shared settings; a method's own rules are its ``validate``."""
     def need(ok: bool, message: str):
         if not ok:
             raise ConfigError(message)
+
+    for name, field in FIELDS.items():
+        value, kind = getattr(cfg, name), field.type if isinstance(field.type, str) else field.type.__name__
+        if kind == "float":
+            need(math.isfinite(value), f"{name}={value!r}: must be a finite number")
+        if kind == "int":
+            limit, why = LIMITS.get(name, INT_LIMIT)
+            need(value <= limit, f"{name}={value:,} is more than {limit:,}: {why}")
+    if cfg.own is not None:
+        for field in dataclasses.fields(cfg.own):
+            value, kind = getattr(cfg.own, field.name), field.type if isinstance(field.type, str) else field.type.__name__
+            if kind == "float":
+                need(math.isfinite(value), f"{cfg.method}.{field.name}={value!r}: must be a finite number")
+            if kind == "int":
+                need(value <= INT_LIMIT[0], f"{cfg.method}.{field.name}={value:,} is more than {INT_LIMIT[0]:,}: "
+                                            f"{INT_LIMIT[1]}")
 
     for name, choices in CHOICES.items():
         need(getattr(cfg, name) in choices, f"{name}={getattr(cfg, name)!r} is not one of {', '.join(choices)}")
@@ -384,6 +452,8 @@ def _validate(cfg: Config) -> None:
     need(0 < cfg.epsilon < 1, f"epsilon must lie in (0, 1), got {cfg.epsilon}")
     need(cfg.tau <= 1, f"tau must be at most 1, got {cfg.tau}")
     need(cfg.entropy_coef >= 0 and cfg.guide_coef >= 0, "entropy_coef and guide_coef must be non-negative")
+    need(not cfg.entropy_tuning or cfg.entropy_coef > 0,
+         "entropy_tuning starts beta at entropy_coef, which must then be positive (e.g. entropy_coef=0.1)")
     need(cfg.priority_floor >= 0, f"priority_floor must be non-negative, got {cfg.priority_floor}")
     need(cfg.stall_steps >= 0, f"stall_steps must be non-negative (0 turns the fallback off), got {cfg.stall_steps}")
     need(not cfg.stall_steps or (cfg.guide and cfg.grow),

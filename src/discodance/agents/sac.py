@@ -10,7 +10,9 @@ reward the caller supplies (``train/update.py`` composes it, paper Eq. 4):
 3. actor: beta log pi(a~|s) - min Q(s, a~) with the freshly updated critic
 4. target critic: Polyak averaging with tau
 
-beta is SAC's fixed entropy coefficient (Appendix A keeps both the entropy and the guide term).
+beta is SAC's entropy coefficient (Appendix A keeps both the entropy and the guide term): fixed
+(the paper), or tuned to a target entropy H* (SAC's automatic temperature, Haarnoja et al. 2018b;
+LSD's and METRA's releases): 5. log beta takes an Adam step on -log beta (log pi(a~|s) + H*).
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ class SacSettings(NamedTuple):
     tau: float
     entropy_coef: float
     action_range: float
+    target_entropy: float | None = None  # H* in nats; None: beta is fixed at entropy_coef
 
 
 class AgentState(NamedTuple):
@@ -43,6 +46,18 @@ class AgentState(NamedTuple):
     target_critic: dict
     actor_opt: optax.OptState
     critic_opt: optax.OptState
+    temperature: dict | None = None  # {"log_beta", "opt"} when beta is tuned; None when fixed
+
+
+def entropy_coef(agent: AgentState, settings: SacSettings):
+    """beta: the fixed coefficient, or exp(log beta) when it is tuned."""
+    return settings.entropy_coef if agent.temperature is None else jnp.exp(agent.temperature["log_beta"])
+
+
+def temperature_loss(log_beta, log_pi, target_entropy: float):
+    """SAC's temperature loss, -log beta (log pi + H*) averaged over the batch: its gradient
+    in log beta is H(pi) - H*, so beta falls while the policy's entropy exceeds the target."""
+    return -(log_beta * jax.lax.stop_gradient(log_pi + target_entropy)).mean()
 
 
 def make_optimizer(lr: float) -> optax.GradientTransformation:
@@ -55,13 +70,18 @@ def adam_step(opt, params, grads, opt_state):
 
 
 def init_agent(k_actor, k_critic, obs_dim: int, action_dim: int, skill_rows: int, hidden: int, lr: float,
-               successor_features: int = 0) -> AgentState:
-    """``skill_rows``: the skill set's capacity (discrete skills) or the skill dimension."""
+               successor_features: int = 0, tuned_entropy_coef: float | None = None) -> AgentState:
+    """``skill_rows``: the skill set's capacity (discrete skills) or the skill dimension.
+    ``tuned_entropy_coef``: beta's initial value when it is tuned (None: beta is fixed)."""
     actor = nets.actor_init(k_actor, obs_dim, action_dim, skill_rows, hidden)
     critic = nets.critic_init(k_critic, obs_dim, action_dim, skill_rows, hidden, successor_features)
     opt = make_optimizer(lr)
+    temperature = None
+    if tuned_entropy_coef is not None:
+        log_beta = jnp.log(jnp.asarray(tuned_entropy_coef, jnp.float32))
+        temperature = {"log_beta": log_beta, "opt": opt.init(log_beta)}
     return AgentState(actor=actor, critic=critic, target_critic=critic, actor_opt=opt.init(actor),
-                      critic_opt=opt.init(critic))
+                      critic_opt=opt.init(critic), temperature=temperature)
 
 
 def sample_action(mu, log_std, key, action_range: float):
@@ -88,6 +108,7 @@ def update(agent: AgentState, batch: Batch, reward_fn, key, settings: SacSetting
     k_next, k_new = jax.random.split(key)
     s, a, s2, z = batch.obs, batch.action, batch.next_obs, batch.skill
     r = settings.action_range
+    beta = entropy_coef(agent, settings)
 
     # 1. the actor at s, kept (with its backward pass) for step 3; the reward
     (mu, log_std), actor_vjp = jax.vjp(lambda p: nets.actor_apply(p, s, z), agent.actor)
@@ -99,7 +120,7 @@ def update(agent: AgentState, batch: Batch, reward_fn, key, settings: SacSetting
     a2, log_pi2 = sample_action(mu2, log_std2, k_next, r)
     q_next = nets.critic_apply(agent.target_critic, s2, a2, z).min(-1)
     continuing = 1.0 - batch.extra.get(TERMINAL, 0.0)  # a terminal state's value is not bootstrapped
-    target = reward + settings.discount * continuing * (q_next - settings.entropy_coef * log_pi2)
+    target = reward + settings.discount * continuing * (q_next - beta * log_pi2)
 
     def critic_loss(p):
         q = nets.critic_apply(p, s, a, z)
@@ -112,7 +133,7 @@ def update(agent: AgentState, batch: Batch, reward_fn, key, settings: SacSetting
     def actor_loss(mu, log_std):
         a_new, log_pi = sample_action(mu, log_std, k_new, r)
         q_new = nets.critic_apply(critic, s, a_new, z).min(-1)
-        return (settings.entropy_coef * log_pi - q_new).mean(), log_pi
+        return (beta * log_pi - q_new).mean(), log_pi
 
     (a_loss, log_pi), dist_grads = jax.value_and_grad(actor_loss, argnums=(0, 1), has_aux=True)(mu, log_std)
     (actor_grads,) = actor_vjp(dist_grads)
@@ -122,8 +143,16 @@ def update(agent: AgentState, batch: Batch, reward_fn, key, settings: SacSetting
     target_critic = optax.incremental_update(critic, agent.target_critic, settings.tau)
 
     metrics = {"critic_loss": c_loss, "actor_loss": a_loss, "q": q.mean(), "entropy": -log_pi.mean()}
+
+    # 5. the temperature, when tuned
+    temperature = agent.temperature
+    if temperature is not None:
+        t_grad = jax.grad(temperature_loss)(temperature["log_beta"], log_pi, settings.target_entropy)
+        log_beta, t_opt = adam_step(opt, temperature["log_beta"], t_grad, temperature["opt"])
+        temperature = {"log_beta": log_beta, "opt": t_opt}
+        metrics["entropy_coef"] = beta
     agent = AgentState(actor=actor, critic=critic, target_critic=target_critic, actor_opt=actor_opt,
-                       critic_opt=critic_opt)
+                       critic_opt=critic_opt, temperature=temperature)
     return agent, aux, metrics
 
 

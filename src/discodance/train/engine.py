@@ -77,7 +77,8 @@ class Pieces:
         self.bonus = (gd.GuideBonus(cfg.guide_coef, cfg.epsilon, cfg.apprentice_weighting, cfg.kl_clamp)
                       if cfg.guide else None)
         self.sac = sac.SacSettings(lr=cfg.lr, discount=cfg.discount, tau=cfg.tau, entropy_coef=cfg.entropy_coef,
-                                   action_range=self.r)
+                                   action_range=self.r,
+                                   target_entropy=cfg.target_entropy * self.action_dim if cfg.entropy_tuning else None)
         # an environment that can end episodes early marks terminal transitions in the replay
         self.terminates = bool(getattr(env, "can_terminate", False))
         self.extra = ((REWARD,) if cfg.task else tuple(method.replay_columns)) + \
@@ -92,7 +93,8 @@ class Pieces:
         k_agent, key = jax.random.split(key)
         k_actor, k_critic, k_objective = jax.random.split(k_agent, 3)
         agent = sac.init_agent(k_actor, k_critic, self.obs_dim, self.action_dim, self.skill_rows, cfg.hidden_dim,
-                               cfg.lr, successor_features=0 if self.discrete else self.skill_dim)
+                               cfg.lr, successor_features=0 if self.discrete else self.skill_dim,
+                               tuned_entropy_coef=cfg.entropy_coef if cfg.entropy_tuning else None)
         guide = gd.init_guide(agent.actor, cfg.walk_queue, self.disc_dim) if cfg.guide else None
         zero = jnp.zeros((), jnp.int32)
         return TrainState(agent=agent, objective=self.objective.init(k_objective), guide=guide,
