@@ -64,6 +64,29 @@ def tiny():
     return dict(TINY)
 
 
+# The session's trained run: DISCO-DANCE on Bottleneck, 2 seeds (a vmapped pair), growing and
+# guided, at the tiny settings. Tests that read it share a worker (xdist_group "trained-run"), so
+# that it is trained once; each works on a copy (``copy``).
+TRAINED_STEPS = 3000
+
+
+@pytest.fixture(scope="session")
+def trained(tmp_path_factory):
+    from discodance.cli import main
+    run = tmp_path_factory.mktemp("trained") / "run"
+    settings = {k: v for k, v in TINY.items() if k != "steps"}
+    assert main(["train", "--env", "maze/bottleneck", "--seeds", "2", "--steps", str(TRAINED_STEPS), "--out",
+                 str(run), "--no-progress", *set_args(settings)]) == 0
+    return run
+
+
+@pytest.fixture
+def copy(trained, tmp_path):
+    """A copy of the session's trained run to change."""
+    import shutil
+    return shutil.copytree(trained, tmp_path / "run")
+
+
 def pytest_unconfigure(config):
     if _OWN_CACHE:
         shutil.rmtree(_OWN_CACHE, ignore_errors=True)

@@ -116,15 +116,16 @@ def test_tuned_temperature_follows_the_policy_entropy():
     batch = Batch(obs=jax.random.normal(k[0], (16, 3)), action=jnp.zeros((16, 2)),
                   next_obs=jax.random.normal(k[1], (16, 3)), skill=jnp.zeros((16,), jnp.int32), extra={})
     reward_fn = lambda policy: (jnp.zeros(16), None)  # noqa: E731
+    update = jax.jit(sac.update, static_argnames=("reward_fn", "settings"))
     for target, sign in ((-10.0, -1), (10.0, 1)):  # entropy above the target: beta falls; below: it rises
         agent = sac.init_agent(k[2], k[3], 3, 2, 4, 8, 1e-2, tuned_entropy_coef=0.5)
         settings = sac.SacSettings(lr=1e-2, discount=0.99, tau=0.005, entropy_coef=0.5, action_range=1.0,
                                    target_entropy=target)
-        new, _, metrics = sac.update(agent, batch, reward_fn, k[0], settings)
+        new, _, metrics = update(agent, batch, reward_fn, k[0], settings)
         assert np.isclose(metrics["entropy_coef"], 0.5)
         assert np.isclose(new.temperature["log_beta"] - np.log(0.5), sign * 1e-2, rtol=1e-3)
     fixed = sac.init_agent(k[2], k[3], 3, 2, 4, 8, 1e-2)
     assert fixed.temperature is None
     settings = sac.SacSettings(lr=1e-2, discount=0.99, tau=0.005, entropy_coef=0.5, action_range=1.0)
-    new, _, metrics = sac.update(fixed, batch, reward_fn, k[0], settings)
+    new, _, metrics = update(fixed, batch, reward_fn, k[0], settings)
     assert new.temperature is None and "entropy_coef" not in metrics

@@ -71,8 +71,7 @@ def test_every_maze_has_a_smoke_run():
 
 @pytest.mark.parametrize("method", METHODS)
 def test_train_help_names_every_method(method, capsys):
-    with pytest.raises(SystemExit):
-        main(["train", "--help"])
+    assert main(["train", "--help"]) == 0
     help_text = " ".join(capsys.readouterr().out.split())  # argparse wraps at hyphens and spaces
     named = re.findall(r"[\w-]+", help_text.replace("- ", "-").rpartition("--method METHOD")[2].partition("--seeds")[0])
     assert method in named

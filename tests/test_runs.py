@@ -5,7 +5,6 @@ they share a worker (xdist_group) so that it is trained once."""
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -14,26 +13,12 @@ import time
 import numpy as np
 import pytest
 
-from conftest import TINY, checkpoint_arrays, set_args
+from conftest import TINY, TRAINED_STEPS, checkpoint_arrays, set_args
 from discodance.cli import main
 
-# the module's run: DISCO-DANCE on Bottleneck, 2 seeds (a vmapped pair), growing and guided
+# the session's run (conftest.py: trained): DISCO-DANCE on Bottleneck, 2 seeds, growing and guided
 SETTINGS = {k: v for k, v in TINY.items() if k != "steps"}
-STEPS = 3000
-
-
-@pytest.fixture(scope="module")
-def trained(tmp_path_factory):
-    run = tmp_path_factory.mktemp("trained") / "run"
-    assert main(["train", "--env", "maze/bottleneck", "--seeds", "2", "--steps", str(STEPS), "--out", str(run),
-                 "--no-progress", *set_args(SETTINGS)]) == 0
-    return run
-
-
-@pytest.fixture
-def copy(trained, tmp_path):
-    """A copy of the module's run to change."""
-    return shutil.copytree(trained, tmp_path / "run")
+STEPS = TRAINED_STEPS
 
 
 pytestmark = pytest.mark.xdist_group("trained-run")

@@ -55,10 +55,11 @@ def test_out_naming_a_file_is_refused_and_the_file_kept(tmp_path, capsys):
     assert "--out" in capsys.readouterr().err and path.read_text() == "mine"
 
 
-@pytest.mark.parametrize("setting", ["max_skills=100000000", "episode_length=100000000", "replay_size=10000000000"])
+@pytest.mark.parametrize("setting", ["replay_size=2000000000", "eval_episodes=1000000", "max_skills=100000"])
 def test_impossible_sizes_are_refused_before_anything_is_built(tmp_path, setting, capsys):
+    """Sizes each within its bound, too large together for the machine: the memory check."""
     started = time.perf_counter()
-    assert main(["train", "--set", setting, "--out", str(tmp_path / "run")]) == 2
+    assert main(["train", "--set", setting, "--set", "walk_repeats=1000", "--out", str(tmp_path / "run")]) == 2
     err = capsys.readouterr().err
     name, _, value = setting.partition("=")
     assert "would need" in err and f"{name}={value}" in err and "lower one of these settings" in err, err
@@ -74,9 +75,10 @@ def test_resume_refuses_a_flag_that_changes_the_run_even_one_equal_to_its_defaul
     assert "env='maze/bottleneck' (the run has 'maze/y')" in capsys.readouterr().err
     assert main(["train", "--resume", str(run), "--set", "lr=0.1"]) == 2
     assert "lr=0.1 (the run has 0.0003)" in capsys.readouterr().err
-    # repeating the run's own settings is fine: here it then stops at the missing checkpoint
+    # repeating the run's own settings is fine: here it then stops at its damaged checkpoint
+    (run / rundir.CHECKPOINT).write_bytes(b"not a checkpoint")
     assert main(["train", "--resume", str(run), "--env", "maze/y", "--method", "diayn"]) == 2
-    assert "has no checkpoint yet" in capsys.readouterr().err
+    assert "is corrupt" in capsys.readouterr().err
 
 
 def test_run_files_are_replaced_whole(tmp_path):

@@ -91,7 +91,7 @@ def test_a_sweep_refuses_a_run_folder_made_with_other_settings(tmp_path):
 
 
 def test_a_sweep_leaves_a_run_another_process_is_training_to_it(tmp_path, capsys):
-    """Two sweeps over one folder: a run whose lock is held is neither cleared (a run that has
+    """Two sweeps over one folder: a run whose lock is held is neither restarted (a run that has
     not written its first checkpoint looks like a crashed one) nor started twice."""
     spec = sweep.expand(["diayn"], ["maze/s"], seeds=1, steps=1000)[0]
     run = tmp_path / spec.relpath
@@ -117,7 +117,8 @@ def test_a_sweep_leaves_a_run_another_process_is_training_to_it(tmp_path, capsys
     finally:
         held.release()
     assert rundir.lock_holder(run) is None
-    assert sweep._prepare(spec, tmp_path) == "new" and not run.exists()  # its holder gone, no checkpoint: cleared
+    # its holder gone, no checkpoint: it resumes from step 0 (train --resume restarts it), nothing deleted
+    assert sweep._prepare(spec, tmp_path) == "resume" and (run / "config.json").exists()
 
 
 def test_a_run_two_sweeps_reach_at_once_is_started_by_the_first_to_claim_it(tmp_path, monkeypatch, capsys):

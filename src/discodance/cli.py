@@ -9,8 +9,9 @@ import sys
 import time
 from pathlib import Path
 
-from discodance.core.errors import EXIT_INTERRUPTED, CheckpointError, ConfigError, DiscoDanceError
-from discodance.core.rundir import CONFIG, COVERAGE, COVERAGE_FIGURE, EVAL, SELECTION, SWEEP, read_table
+from discodance.core import rundir
+from discodance.core.errors import EXIT_INTERRUPTED, ConfigError, DiscoDanceError, RunInterrupted
+from discodance.core.rundir import CONFIG, COVERAGE, COVERAGE_FIGURE, EVAL, SELECTION, SWEEP, os_error, read_table
 
 _TRAIN_DEFAULTS = {"env": "maze/bottleneck", "method": "disco-dance"}
 
@@ -21,7 +22,16 @@ def _pin(cpus: str) -> None:
         wanted = {int(c) for part in cpus.split(",") for c in _span(part)}
     except ValueError:
         raise DiscoDanceError(f"--cpus takes a list like 0 or 0,1 or 0-3, got {cpus!r}") from None
-    for tid in os.listdir("/proc/self/task"):
+    if not hasattr(os, "sched_setaffinity"):
+        raise DiscoDanceError("--cpus needs CPU affinity, which this platform does not offer (Linux does); "
+                              "leave it out")
+    have = os.sched_getaffinity(0)
+    missing = sorted(wanted - have)
+    if missing:
+        raise DiscoDanceError(f"--cpus {cpus}: CPU {missing[0]} is not one this process may use "
+                              f"({_spans(sorted(have))}); pick among those")
+    tasks = os.listdir("/proc/self/task") if os.path.isdir("/proc/self/task") else [0]
+    for tid in tasks:  # (every thread started so far; later ones inherit the mask)
         try:
             os.sched_setaffinity(int(tid), wanted)
         except OSError as err:
@@ -29,8 +39,22 @@ def _pin(cpus: str) -> None:
 
 
 def _span(part: str):
-    lo, _, hi = part.partition("-")
-    return range(int(lo), int(hi or lo) + 1)
+    lo, dash, hi = part.partition("-")
+    lo, hi = int(lo), int(hi if dash else lo)
+    if lo < 0 or hi < lo or hi - lo > 65536:
+        raise ValueError(part)
+    return range(lo, hi + 1)
+
+
+def _spans(cpus: list[int]) -> str:
+    """[0, 1, 2, 5] -> '0-2,5'."""
+    parts, start = [], None
+    for i, c in enumerate(cpus):
+        start = c if start is None else start
+        if i + 1 == len(cpus) or cpus[i + 1] != c + 1:
+            parts.append(f"{start}-{c}" if c != start else f"{c}")
+            start = None
+    return ",".join(parts)
 
 
 def cmd_train(args) -> int:
@@ -57,7 +81,7 @@ def cmd_train(args) -> int:
             _print_finetune(trainer.train(progress=not args.no_progress))
             return 0
         trainer = Trainer.resume(args.resume, steps=args.steps)
-        print(f"resuming {args.resume} at env step {int(trainer.env_steps.min()):,}", file=sys.stderr)
+        _print_resumed(trainer, args.resume)
     else:
         overrides = apply_overrides({}, args.set or [])
         for flag, key in (("seeds", "seeds"), ("steps", "steps"), ("checkpoint_every", "checkpoint_every")):
@@ -65,9 +89,17 @@ def cmd_train(args) -> int:
                 overrides[key] = getattr(args, flag)
         cfg = resolve(args.env or _TRAIN_DEFAULTS["env"], args.method or _TRAIN_DEFAULTS["method"], overrides)
         out = args.out or Path("runs") / f"{cfg.env.replace('/', '-')}-{cfg.method}-{time.strftime('%Y%m%d-%H%M%S')}"
+        if _never_checkpointed(out, cfg):  # the same run, stopped before its first checkpoint: start it again
+            trainer = Trainer.resume(out)
+            _print_resumed(trainer, out)
+            return _train_and_report(trainer, args)
         trainer = Trainer.start(cfg, out)
         print(f"run directory: {trainer.run.dir}  ({cfg.method} on {cfg.env}, {cfg.seeds} seed(s), "
               f"{cfg.steps:,} env steps each)", file=sys.stderr)
+    return _train_and_report(trainer, args)
+
+
+def _train_and_report(trainer, args) -> int:
     if trainer.done():
         print("this run already reached its budget", file=sys.stderr)
     summary = trainer.train(progress=not args.no_progress)
@@ -78,11 +110,38 @@ def cmd_train(args) -> int:
     return 0
 
 
+def _print_resumed(trainer, run_dir) -> None:
+    if trainer.restarted:
+        print(f"{run_dir} has no checkpoint (it stopped before its first): starting it again from env step 0 with "
+              f"its config.json", file=sys.stderr)
+    else:
+        print(f"resuming {run_dir} at env step {int(trainer.env_steps.min()):,}", file=sys.stderr)
+
+
+def _never_checkpointed(out: Path, cfg) -> bool:
+    """Whether ``out`` holds this very run (its config) stopped before its first checkpoint, so
+    that --out starts it again; a run of other settings there is refused, naming them."""
+    from discodance.train import checkpoint as ckpt
+    from discodance.train.trainer import read_config
+
+    if not (Path(out) / CONFIG).exists() or ckpt.find(Path(out)) is not None or (Path(out) / EVAL).exists():
+        return False
+    have = read_config(out)
+    differ = [f"{k}={v!r} (it has {have.to_flat().get(k)!r})" for k, v in cfg.to_flat().items()
+              if k != "maze_sha256" and have.to_flat().get(k) != v]
+    if differ:
+        raise ConfigError(f"{out} holds another run that stopped before its first checkpoint ({', '.join(differ[:4])}"
+                          f"); start it again with `discodance train --resume {out}`, or choose another --out")
+    return True
+
+
 def cmd_finetune(args) -> int:
     from discodance.config import apply_overrides
     from discodance.train import finetune
 
     overrides = apply_overrides({}, args.set or [])
+    if args.steps is not None and args.steps < 1:
+        raise ConfigError(f"--steps must be a positive number of env steps, got {args.steps}")
     if args.init_critic:
         overrides["init_critic"] = args.init_critic
     out = args.out or Path("runs") / (f"{Path(args.from_dir).name}-{args.task}-{'scratch' if args.scratch else 'finetune'}"
@@ -154,16 +213,21 @@ def _print_summary(summary: dict) -> None:
 def cmd_eval(args) -> int:
     from discodance.train.trainer import build_engine, evaluate, load_state, open_run, write_eval
 
+    if args.run_dir.exists() and not args.run_dir.is_dir():
+        raise DiscoDanceError(f"{args.run_dir} is a file, not a run directory")
     out = args.run_dir if args.out is None else args.out
     if out.exists() and not out.is_dir():
         raise DiscoDanceError(f"--out {out} is a file; give a folder for its eval.json and rollouts.npz")
+    if args.episodes is not None and args.episodes < 1:
+        raise ConfigError(f"--episodes must be at least 1 rollout per skill, got {args.episodes}")
     _refuse_finetuning(args.run_dir, "eval")
-    run = open_run(args.run_dir, lock=args.out is None)  # writing the run's own result: no training beside it
+    rundir.writable(out)  # before the evaluation, which ends by writing there
+    run = open_run(args.run_dir, lock=args.out is None, checkpoint=True)  # its own result: no training beside it
     try:
-        if args.episodes or args.deterministic:
-            changes = {"eval_episodes": args.episodes or run.cfg.eval_episodes,
+        if args.episodes is not None or args.deterministic:
+            changes = {"eval_episodes": run.cfg.eval_episodes if args.episodes is None else args.episodes,
                        "eval_deterministic": args.deterministic or run.cfg.eval_deterministic}
-            run.cfg = run.cfg.replace(**changes)
+            run.cfg = run.cfg.replace(**changes).validated()
             run.engine = build_engine(run.cfg, run.env)
         state, meta = load_state(run)
         out.mkdir(parents=True, exist_ok=True)
@@ -175,9 +239,21 @@ def cmd_eval(args) -> int:
     return 0
 
 
+def _check_out_folder(out) -> None:
+    if out is not None:
+        if Path(out).exists() and not Path(out).is_dir():
+            raise DiscoDanceError(f"--out {out} is a file; give a folder (it is created if missing)")
+        rundir.writable(Path(out))
+
+
 def cmd_plot(args) -> int:
     from discodance.eval import plots
     from discodance.train.trainer import load_rollouts, open_run, write_figures
+
+    _check_out_folder(args.out)
+    for d in args.run_dirs:
+        if not Path(d).is_dir():
+            raise DiscoDanceError(f"{d} is not a folder: give run directories, or a sweep's or finetuning's folder")
 
     if len(args.run_dirs) == 1 and not (args.run_dirs[0] / CONFIG).exists() and _plot_finetuning(
             args.run_dirs[0], Path(args.out or args.run_dirs[0])):
@@ -262,6 +338,7 @@ def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
     """Per maze, every method's coverage curve on one axis, and every method's skills side by
     side (its lowest seed that can be drawn): on Bottleneck, the paper's Figure 4."""
     from discodance.eval import plots
+    from discodance.eval.summary import skip_broken
     from discodance.sweep import sweep_runs
 
     out.mkdir(parents=True, exist_ok=True)
@@ -270,10 +347,16 @@ def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
     for env in dict.fromkeys(run["env"] for run in runs):
         name = env.replace("/", "-").replace(".", "_")
         here = [run for run in runs if run["env"] == env]
-        labels = {run["path"]: _run_label(sweep_dir / run["path"], run["method"]) for run in here}
-        curves: dict[str, list] = {}
+        labels, curves = {}, {}
         for run in here:
-            curves.setdefault(labels[run["path"]], []).extend(read_table(sweep_dir / run["path"] / COVERAGE))
+            try:  # a broken run is named and left out; the others are drawn
+                labels[run["path"]] = _run_label(sweep_dir / run["path"], run["method"])
+                rows = read_table(sweep_dir / run["path"] / COVERAGE)
+            except (DiscoDanceError, KeyError, TypeError, ValueError) as err:
+                skip_broken(sweep_dir / run["path"], err)
+                continue
+            curves.setdefault(labels[run["path"]], []).extend(rows)
+        here = [run for run in here if run["path"] in labels]
         written.append(plots.compare_coverage(curves, out / f"coverage-{name}.png",
                                               title=f"state coverage on {env} (mean ± std over seeds)"))
         panels = []
@@ -303,7 +386,7 @@ def _run_label(run_dir: Path, method: str) -> str:
     from discodance.presets import run_label
 
     config = run_dir / CONFIG
-    return run_label(json.loads(config.read_text())) if config.exists() else method
+    return run_label(rundir.read_json(config)) if config.exists() else method
 
 
 def _first_skills_panel(sweep_dir: Path, group: list[dict]):
@@ -312,7 +395,7 @@ def _first_skills_panel(sweep_dir: Path, group: list[dict]):
     for run in group:
         try:
             panel = _skills_panel(sweep_dir / run["path"])
-        except CheckpointError as err:
+        except DiscoDanceError as err:
             reasons.append(err)
             continue
         if panel:
@@ -353,7 +436,7 @@ def cmd_sweep(args) -> int:
           f"({len(result['skipped'])} already were), {len(result['failed'])} failed"
           + (f", {len(result['busy'])} in use by another process" if result["busy"] else ""))
     for spec, code, log in result["failed"]:
-        print(f"  failed: {spec.relpath} (exit {code}), log {log}")
+        print(f"  failed: {spec.relpath} (exit {code}), " + (f"log {log}" if isinstance(log, Path) else f"{log}"))
     for spec in result["busy"]:
         print(f"  in use by another process, left to it: {spec.relpath}")
     if result["stopped"]:
@@ -368,6 +451,9 @@ def cmd_table(args) -> int:
 
     if args.at is not None and args.at < 1:
         raise DiscoDanceError(f"--at must be a positive number of env steps, got {args.at}")
+    if not Path(args.sweep_dir).is_dir():
+        raise DiscoDanceError(f"{args.sweep_dir} is not a folder; give the folder that holds the runs")
+    _check_out_folder(args.out)
     cells = tables.collect(args.sweep_dir, at=args.at)
     mean_cells = tables.collect(args.sweep_dir, at=args.at, actions="policy-mean")
     finetuning = finetune_tables(args.sweep_dir)
@@ -415,18 +501,33 @@ def cmd_bench(args) -> int:
     from discodance import bench
     from discodance.config import apply_overrides
 
-    counts = [int(c) for c in args.seeds.split(",")]
+    try:
+        counts = [int(c) for c in args.seeds.split(",")]
+    except ValueError:
+        raise ConfigError(f"--seeds takes seed counts separated by commas, e.g. 1,10; got {args.seeds!r}") from None
+    if any(c < 1 for c in counts) or args.chunks < 1:
+        raise ConfigError(f"--seeds counts and --chunks must be at least 1, got {args.seeds} and {args.chunks}")
     bench.run(args.env, args.method, counts, chunks=args.chunks, overrides=apply_overrides({}, args.set or []))
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser, whose errors are one line like every other error of discodance."""
+
+    def error(self, message):
+        self.exit(2, f"discodance: error: {message} (see `{self.prog} --help`)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from discodance.methods import METHODS
-    parser = argparse.ArgumentParser(prog="discodance", description="Unsupervised skill discovery: DISCO-DANCE "
-                                     "and its baselines, on JAX.")
+    parser = _Parser(prog="discodance", description="Unsupervised skill discovery: DISCO-DANCE "
+                     "and its baselines, on JAX.")
     parser.add_argument("--cpus", help="pin the process to these CPUs (e.g. 0 or 0-1); on small machines one "
                                        "process per core is fastest")
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser.add_argument("--import", dest="imports", action="append", metavar="MODULE",
+                        help="a Python module that a gym/<module>:<id> environment of a run directory may import "
+                             "(a run's files are data: nothing they name is imported unless named here)")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("train", help="train skills (the paper's preset for the method and environment)")
     p.add_argument("--env", help=f"maze/empty|y|w|s|bottleneck or maze/<map file> (default {_TRAIN_DEFAULTS['env']})")
@@ -509,19 +610,38 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exit:  # --help, or a malformed command line (its one line printed)
+        return exit.code if isinstance(exit.code, int) else 2
     try:
         if args.cpus:
             _pin(args.cpus)
+        from discodance.envs.gym import trust_module
+        for module in args.imports or []:
+            trust_module(module)
         return args.fn(args)
     except DiscoDanceError as err:
         print(f"discodance: error: {err}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("discodance: interrupted; completed work is in the last checkpoint "
-              "(continue with `discodance train --resume DIR`)", file=sys.stderr)
+    except RunInterrupted as err:
+        print(f"discodance: {err}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except KeyboardInterrupt:
+        print("discodance: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except OSError as err:  # the file system's: a permission, a full disk (a training's own says what it saved)
+        print(f"discodance: error: {os_error(err)}", file=sys.stderr)
+        return 2
+
+
+def _drop_working_directory() -> None:
+    """Under ``python -m discodance.cli`` the working directory heads the import path, so a module
+    lying there (a file in a downloaded run directory) would shadow what the CLI imports later."""
+    if sys.path and os.path.abspath(sys.path[0] or ".") == os.getcwd():
+        del sys.path[0]
 
 
 if __name__ == "__main__":
+    _drop_working_directory()
     sys.exit(main())

@@ -15,6 +15,7 @@ and nested under the method's name in config.json.
 from __future__ import annotations
 
 import dataclasses
+import decimal
 import difflib
 import json
 import math
@@ -371,12 +372,15 @@ def parse_value(key: str, text: str):
             if lowered in ("0", "false", "no", "off"):
                 return False
             raise ValueError
-        if kind == "int":
-            return int(float(text)) if float(text).is_integer() else int(text)
+        if kind == "int":  # exactly, also in scientific notation (1e6, 2.5e5)
+            number = decimal.Decimal(text)
+            if not number.is_finite() or number != number.to_integral_value():
+                raise ValueError(text)
+            return int(number)
         if kind == "float":
             return float(text)
         return text
-    except (ValueError, OverflowError):
+    except (ValueError, OverflowError, decimal.InvalidOperation):
         raise ConfigError(f"setting {key}={text!r}: expected {kind}") from None
 
 

@@ -17,9 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -30,9 +28,11 @@ from pathlib import Path
 
 from discodance.config import apply_overrides
 from discodance.core import rundir
-from discodance.core.errors import EXIT_INTERRUPTED as INTERRUPTED, ConfigError
+from discodance.core.errors import EXIT_INTERRUPTED as INTERRUPTED, ConfigError, RunFileError
 from discodance.core.rundir import CHECKPOINT, CONFIG, EVAL, PREVIOUS, SWEEP as SWEEP_FILE
-from discodance.presets import describe_settings, resolve, settings_changed, split_method, variant_settings
+from discodance.envs import check_name
+from discodance.envs.gym import module_of
+from discodance.presets import describe_settings, resolve, settings_changed, split_method
 
 
 @dataclasses.dataclass(frozen=True)
@@ -50,6 +50,20 @@ class RunSpec:
     def relpath(self) -> Path:
         env = self.env.replace("/", "-").replace(".", "_")
         return Path(env) / self.method / f"seeds-{self.first_seed}-{self.first_seed + self.seeds - 1}"
+
+    def run_dir(self, sweep_dir: Path) -> Path:
+        """The run's directory, refused unless it lies inside ``sweep_dir`` (every part of the
+        relative path one plain name, checked again after resolving links)."""
+        parts = self.relpath.parts
+        if len(parts) != 3 or any(part in ("", ".", "..") or "/" in part or "\\" in part for part in parts):
+            raise ConfigError(f"the run {self.method} on {self.env} would not have a folder of its own inside the "
+                              f"sweep ({self.relpath}); give plain method and environment names")
+        base = Path(sweep_dir).resolve()
+        path = (base / self.relpath).resolve()
+        if base not in path.parents:
+            raise ConfigError(f"{Path(sweep_dir) / self.relpath} resolves to {path}, outside the sweep's folder "
+                              f"{base} (a link?); a sweep writes only inside its --out")
+        return Path(sweep_dir) / self.relpath
 
     def budget(self) -> int:
         """Env steps per seed asked of this run: ``steps``, else the preset's (or a --set steps=)."""
@@ -75,16 +89,21 @@ def expand(methods: list[str], envs: list[str], seeds: int, seeds_per_run: int |
         raise ConfigError(f"--seeds must be at least 1, got {seeds}")
     if first_seed < 0:
         raise ConfigError(f"--first-seed must be 0 or more, got {first_seed}")
-    per_run = seeds_per_run or seeds
+    per_run = seeds if seeds_per_run is None else seeds_per_run
     if per_run < 1:
         raise ConfigError(f"--seeds-per-run must be at least 1, got {per_run}")
     settings = list(settings or [])
     apply_overrides({}, settings)  # fail on a bad setting before anything runs
     specs = []
     for method in methods:
-        variant_settings(split_method(method)[1])  # fail on an unknown variant now
         own = tuple(pair for pair in settings if _applies(pair, split_method(method)[0]))
         for env in envs:
+            # every name and setting checked now, before any folder is made, written or cleared:
+            # the method and variant against the registry, the budget and sizes against their bounds
+            check_name(env)
+            extra = {"seeds": min(per_run, seeds), "seed": first_seed + seeds - 1}
+            resolve(env, method, {**apply_overrides({}, list(own)), **extra,
+                                  **({"steps": steps} if steps is not None else {})})
             for offset in range(0, seeds, per_run):
                 specs.append(RunSpec(method=method, env=env, first_seed=first_seed + offset,
                                      seeds=min(per_run, seeds - offset), steps=steps, settings=own))
@@ -100,13 +119,13 @@ def _applies(pair: str, method: str) -> bool:
 
 def run_state(run_dir: Path, steps: int | None = None) -> str:
     """'done' (eval.json written at the budget: ``steps`` if given, else the run's own),
-    'resume' (a checkpoint to continue from, also to raise a finished run's budget) or 'new'."""
+    'resume' (a run to continue: from its checkpoint, also to raise a finished run's budget, or
+    from step 0 where it stopped before its first) or 'new' (no run there yet)."""
     run_dir = Path(run_dir)
     summary, config = run_dir / EVAL, run_dir / CONFIG
     has_checkpoint = (run_dir / CHECKPOINT).exists() or (run_dir / PREVIOUS).exists()
     if summary.exists() and config.exists():
-        own_budget = json.loads(config.read_text())["steps"]
-        reached = min(json.loads(summary.read_text())["env_steps"])
+        own_budget, reached = _budget_and_reached(run_dir)
         wanted = own_budget if steps is None else steps
         if reached >= wanted:
             return "done"
@@ -114,25 +133,50 @@ def run_state(run_dir: Path, steps: int | None = None) -> str:
             raise ConfigError(f"{run_dir} finished its {own_budget:,} steps but has no checkpoint to continue "
                               f"from, so it cannot be extended to {wanted:,}; run it with a new --out, or "
                               f"leave --steps at {own_budget:,}")
-    return "resume" if has_checkpoint else "new"
+    return "resume" if has_checkpoint or config.exists() else "new"
+
+
+def _budget_and_reached(run_dir: Path) -> tuple[int, int]:
+    """A finished run's budget (config.json) and the fewest env steps a seed reached (eval.json);
+    RunFileError naming the file that does not say."""
+    config, summary = rundir.read_json(run_dir / CONFIG), rundir.read_json(run_dir / EVAL)
+    budget, reached = config.get("steps"), summary.get("env_steps")
+    if not isinstance(budget, int) or not isinstance(reached, list) or not reached or \
+            not all(isinstance(r, int) for r in reached):
+        raise RunFileError(f"{run_dir}: its config.json or eval.json does not record the run's env steps; restore "
+                           f"them from a backup, or delete eval.json to evaluate the run again")
+    return budget, min(reached)
+
+
+# A run's process: the CLI, with the working directory off the import path (``python -m`` and
+# ``-c`` put it first), so that no module lying there is imported in its place.
+_BOOT = "import sys; sys.path[:] = [p for p in sys.path if p]; from discodance.cli import main; sys.exit(main())"
 
 
 def command(spec: RunSpec, sweep_dir: Path, state: str, cpu: int | None = None) -> list[str]:
-    """The command that advances ``spec``: start it, or resume it (raising its budget if asked)."""
-    run_dir = Path(sweep_dir) / spec.relpath
-    base = [sys.executable, "-m", "discodance.cli"] + (["--cpus", str(cpu)] if cpu is not None else [])
+    """The command that advances ``spec``: start it, or resume it (raising its budget if asked).
+    A Gymnasium module the sweep's environment names (named on the sweep's command line) is
+    passed on as ``--import``, which a resume needs to open the run."""
+    run_dir = spec.run_dir(sweep_dir)
+    module = module_of(spec.env) if spec.env.startswith("gym/") else ""
+    base = ([sys.executable, "-c", _BOOT] + (["--cpus", str(cpu)] if cpu is not None else [])
+            + (["--import", module] if module else []))
     if state == "resume":
         return base + ["train", "--resume", str(run_dir), "--no-progress", "--steps", str(spec.budget())]
     return base + spec.train_args(run_dir)
 
 
 def _check_settings(spec: RunSpec, run_dir: Path) -> None:
-    """Refuse to skip, continue or clear a run that was made with other settings than ``spec``
-    asks for (a run's folder names its method and seeds, not its ``--set`` settings)."""
+    """Refuse to skip or continue a run that was made with other settings than ``spec`` asks
+    for (a run's folder names its method and seeds, not its ``--set`` settings)."""
     config = run_dir / CONFIG
     if not config.exists():
         return
-    have = settings_changed(json.loads(config.read_text()))
+    try:
+        have = settings_changed(rundir.read_json(config))
+    except (ConfigError, KeyError, TypeError, AttributeError) as err:
+        raise RunFileError(f"{config} cannot be read as a run's configuration ({err}); restore it from a backup, "
+                           f"or move the folder aside to train the run anew") from None
     want = settings_changed(resolve(spec.env, spec.method, apply_overrides({}, list(spec.settings))).to_dict())
     if have != want:
         have_text, want_text = (describe_settings(c) or "the preset's settings" for c in (have, want))
@@ -142,22 +186,22 @@ def _check_settings(spec: RunSpec, run_dir: Path) -> None:
 
 
 def _prepare(spec: RunSpec, sweep_dir: Path, claimed_here: bool = False) -> str:
-    """The run's state; a directory left without checkpoint by a crash is cleared to start anew.
-    'busy': another process is training the run (its lock is held) or another sweep over the
-    same folder has claimed it (``_claim``); it is left to them, untouched."""
-    run_dir = Path(sweep_dir) / spec.relpath
+    """The run's state (``run_state``); nothing is deleted: a directory left without checkpoint
+    by a crash resumes from step 0. 'busy': another process is training the run (its lock is
+    held) or another sweep over the same folder has claimed it (``_claim``); it is left to
+    them, untouched."""
+    run_dir = spec.run_dir(sweep_dir)
     if rundir.lock_holder(run_dir) is not None or (not claimed_here and rundir.claimed(log_path(spec, sweep_dir))):
         return "busy"
     _check_settings(spec, run_dir)
     state = run_state(run_dir, spec.budget())
-    if state == "new" and run_dir.exists():
-        shutil.rmtree(run_dir)
     run_dir.parent.mkdir(parents=True, exist_ok=True)
     return state
 
 
 def log_path(spec: RunSpec, sweep_dir: Path) -> Path:
-    return Path(sweep_dir) / f"{spec.relpath}.log"
+    run_dir = spec.run_dir(sweep_dir)
+    return run_dir.with_name(run_dir.name + ".log")
 
 
 def _claim(spec: RunSpec, sweep_dir: Path):
@@ -215,9 +259,10 @@ class LocalBackend:
     failed, and the sweep starts no more runs after it either."""
 
     def __init__(self, workers: int | None = None):
-        cores = sorted(os.sched_getaffinity(0))
+        pinnable = hasattr(os, "sched_getaffinity")  # (Linux; macOS has no CPU affinity)
+        cores = sorted(os.sched_getaffinity(0)) if pinnable else list(range(os.cpu_count() or 1))
         self.workers = workers or len(cores)
-        self.cores = cores if self.workers <= len(cores) else None  # pin only one process per core
+        self.cores = cores if pinnable and self.workers <= len(cores) else None  # pin only one process per core
 
     def run(self, jobs, on_event):
         """``jobs``: (spec, sweep dir) pairs; ``on_event(kind, spec, info)`` hears of every run
@@ -293,6 +338,11 @@ class RayBackend:
         self.ray = ray
         if not ray.is_initialized():
             kwargs = {"address": address} if address else {"num_cpus": workers or os.cpu_count()}
+            if not address:
+                # a local instance's services listen on every interface (Ray maps a loopback node
+                # address to the machine's own), so they take requests only with its token
+                # (docs/sweeps.md, "Security"); a cluster's authentication is its own
+                os.environ.setdefault("RAY_AUTH_MODE", "token")
             ray.init(include_dashboard=False, log_to_driver=False, ignore_reinit_error=True, **kwargs)
         self.gpus = 1 if ray.cluster_resources().get("GPU", 0) >= 1 else 0
 
@@ -408,12 +458,20 @@ def run_sweep(specs: list[RunSpec], sweep_dir: Path, backend, progress: bool = T
     sweep_dir = Path(sweep_dir)
     sweep_dir.mkdir(parents=True, exist_ok=True)
     _record(sweep_dir, specs)
-    states = {spec: _prepare(spec, sweep_dir) for spec in specs}
+    states, failed = {}, []
+    for spec in specs:
+        try:
+            states[spec] = _prepare(spec, sweep_dir)
+        except RunFileError as err:  # a damaged run: named, left as it is, and the sweep goes on
+            states[spec] = "broken"
+            failed.append((spec, 2, err))
+            if progress:
+                print(f"skipping {spec.relpath}: {err}", file=sys.stderr)
     todo = [(spec, sweep_dir) for spec in specs if states[spec] in ("new", "resume")]
     already = [spec for spec in specs if states[spec] == "done"]
     busy = [spec for spec in specs if states[spec] == "busy"]
     display = SweepProgress(len(specs), len(already), enabled=progress)
-    failed, finished, interrupted = [], list(already), []
+    finished, interrupted = list(already), []
 
     def on_event(kind, spec, info):
         if kind == "start":
@@ -451,7 +509,7 @@ def run_sweep(specs: list[RunSpec], sweep_dir: Path, backend, progress: bool = T
 def _record(sweep_dir: Path, specs: list[RunSpec]) -> None:
     """sweep.json: every run ever asked for in this directory."""
     path = sweep_dir / SWEEP_FILE
-    known = json.loads(path.read_text())["runs"] if path.exists() else []
+    known = _recorded_runs(path) if path.exists() else []
     names = {r["path"] for r in known}
     for spec in specs:
         if str(spec.relpath) not in names:
@@ -465,7 +523,14 @@ def sweep_runs(sweep_dir: Path) -> list[dict]:
     if not path.exists():
         raise ConfigError(f"{sweep_dir} is not a sweep directory (no {SWEEP_FILE}); start one with "
                           f"`discodance sweep --out {sweep_dir} ...`")
-    return json.loads(path.read_text())["runs"]
+    return _recorded_runs(path)
+
+
+def _recorded_runs(path: Path) -> list[dict]:
+    runs = rundir.read_json(path).get("runs")
+    if not isinstance(runs, list) or not all(isinstance(r, dict) and isinstance(r.get("path"), str) for r in runs):
+        raise RunFileError(f"{path} does not list the sweep's runs as discodance writes it; restore it from a backup")
+    return runs
 
 
 class SweepProgress:

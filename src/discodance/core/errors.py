@@ -26,3 +26,12 @@ class TrainingDiverged(DiscoDanceError):
 
 class RunLocked(DiscoDanceError):
     """The run directory is being written by another process."""
+
+
+class RunFileError(DiscoDanceError):
+    """A run's file that cannot be read: undecodable, malformed JSON or CSV; the message names
+    the file (and line) and what to do."""
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped a command; the message says what was saved and how to go on."""

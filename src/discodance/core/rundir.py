@@ -11,15 +11,17 @@ from __future__ import annotations
 import csv
 import datetime
 import fcntl
+import hashlib
 import io
 import json
 import os
 import socket
 from pathlib import Path
 
-from discodance.core.errors import RunLocked
+from discodance.core.errors import RunFileError, RunLocked
 
 CONFIG = "config.json"            # the resolved configuration
+MAZE = "maze.txt"                 # a drawn maze's map, copied in when the run starts: the run's own
 EVAL = "eval.json"                # the final evaluation: the run's result (a sweep's "done" marker)
 ROLLOUTS = "rollouts.npz"         # the rollouts behind eval.json, for figures
 CHECKPOINT = "checkpoint.npz"     # the whole training state
@@ -60,6 +62,10 @@ def write_text(path: Path, text: str) -> Path:
     return replace_atomically(path, lambda f: f.write(text.encode()))
 
 
+def sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
 def write_json(path: Path, value) -> Path:
     return write_text(path, json.dumps(value, indent=2) + "\n")
 
@@ -80,35 +86,97 @@ def truncate_rows(path: Path, last_chunk: int) -> None:
     """Keep the header and the rows of chunks up to ``last_chunk`` (a resume drops the rows
     written after its checkpoint)."""
     path = Path(path)
-    if not path.exists():
-        return
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+    rows = read_table(path)
     if not rows:
         return
     text = io.StringIO()
     writer = csv.DictWriter(text, fieldnames=list(rows[0]), lineterminator="\n")
     writer.writeheader()
-    writer.writerows(r for r in rows if int(r["chunk"]) <= last_chunk)
+    writer.writerows(r for r in rows if r["chunk"] <= last_chunk)
     write_text(path, text.getvalue())
 
 
 def read_table(path: Path) -> list[dict]:
-    """Rows of a run's CSV table with numbers parsed."""
-    if not Path(path).exists():
+    """Rows of a run's CSV table, every value a number (every table a run writes holds numbers
+    only); RunFileError naming the file and line of anything else."""
+    path = Path(path)
+    if not path.exists():
         return []
-    with open(path, newline="") as f:
-        return [{k: _number(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    text = read_text(path)
+    reader = csv.DictReader(io.StringIO(text, newline=""))
+    rows = []
+    try:
+        for row in reader:
+            if None in row or None in row.values():
+                raise ValueError(f"{len(row) - (None in row)} fields where the header has {len(reader.fieldnames)}")
+            rows.append({key: _number(value, key) for key, value in row.items()})
+    except (ValueError, csv.Error) as err:
+        raise RunFileError(f"{path} line {reader.line_num}: {err}; the table was changed outside discodance: restore "
+                           f"it, or delete that line") from None
+    if rows and "chunk" not in rows[0]:
+        raise RunFileError(f"{path} has no chunk column; it is not a table discodance wrote: restore it")
+    return rows
 
 
-def _number(text: str):
+def _number(text: str, column: str):
     try:
         return int(text)
     except ValueError:
         try:
             return float(text)
         except ValueError:
-            return text
+            raise ValueError(f"{text!r} in column {column} is not a number") from None
+
+
+def read_text(path: Path) -> str:
+    """A run's text file as UTF-8; RunFileError if it is not (random bytes, another encoding)."""
+    try:
+        return Path(path).read_bytes().decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise RunFileError(f"{path} is not UTF-8 text (byte {err.start + 1}); it was not written by discodance or "
+                           f"is damaged: restore it from a backup") from None
+
+
+def read_json(path: Path, kind: type = dict):
+    """A run's JSON file, a ``kind`` at its top level; RunFileError naming the file otherwise."""
+    try:
+        value = json.loads(read_text(path))
+    except json.JSONDecodeError as err:
+        raise RunFileError(f"{path} is not valid JSON ({err.msg}, line {err.lineno} column {err.colno}); it is "
+                           f"damaged or was cut short: restore it from a backup") from None
+    if not isinstance(value, kind):
+        raise RunFileError(f"{path} holds a JSON {type(value).__name__}, not the {kind.__name__} discodance writes; "
+                           f"restore it from a backup")
+    return value
+
+
+def os_error(err: OSError) -> str:
+    """An operating system's error as one sentence with its way out."""
+    import errno
+    what = f"{err.strerror or err}" + (f": {err.filename}" if err.filename else "")
+    if err.errno == errno.ENOSPC:
+        return f"{what} (the disk is full: free space, then run the command again)"
+    if err.errno == errno.EDQUOT:
+        return f"{what} (the disk quota is used up: free space, then run the command again)"
+    if err.errno in (errno.EACCES, errno.EPERM):
+        return f"{what} (permission denied: give a folder you can write to, or change its permissions)"
+    if err.errno == errno.EROFS:
+        return f"{what} (a read-only file system: give a folder on a writable one)"
+    return what
+
+
+def writable(folder: Path) -> None:
+    """Refuse (RunFileError) a folder this process cannot write into, before any work that would
+    end by writing there: the folder, or the nearest one above it that exists."""
+    folder = Path(folder)
+    probe = folder
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        raise RunFileError(f"{probe} is a file, not a folder; give a folder")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise RunFileError(f"cannot write into {probe} (permission denied); give a folder you can write to "
+                           f"(--out), or change its permissions")
 
 
 def _try_flock(fd: int, path) -> bool:

@@ -21,7 +21,7 @@ from discodance.envs.layouts import PAPER_MAZES, MazeLayout, load_maze_file, pap
 from discodance.envs.maze2d import Maze2D
 from discodance.core.errors import ConfigError
 
-__all__ = ["Env", "EnvState", "Maze2D", "MazeLayout", "make", "known_envs", "maze_level", "from_gymnasium"]
+__all__ = ["Env", "EnvState", "Maze2D", "MazeLayout", "make", "known_envs", "maze_level", "from_gymnasium", "check_name"]
 
 
 FAMILIES = ("maze", "numpy-maze")
@@ -48,13 +48,15 @@ def tasks_of(name: str) -> tuple[str, ...]:
 
 def make(name: str, episode_length: int | None = None, action_range: float | None = None,
          ant_gear: float | None = None, env_kwargs: str = "", position: str = "", coverage_range: str = "",
-         task: str = "") -> Env:
+         task: str = "", trusted: bool = True, maze_file: str | Path | None = None) -> Env:
     """Build an environment by name; ``episode_length`` and ``action_range`` override its
     defaults (the Ant mazes' actions are in [-1, 1], scaled by ``ant_gear``). A ``gym/<id>``
     takes ``env_kwargs`` (JSON), ``position`` (observation indices, "0,1") and
     ``coverage_range`` ("xmin,xmax,ymin,ymax") as their command-line texts. ``task``: the
     downstream task whose reward each step carries (``dmc/<task>``: its own task; ``ant/*``:
-    ``goal``); empty for pretraining, which ignores rewards."""
+    ``goal``); empty for pretraining, which ignores rewards. ``trusted=False``: the name was read
+    from a run directory, which may name no module to import (``gym.maker``). ``maze_file``: the
+    map a drawn maze (``maze/<path>``) is read from, instead of the name's path (a run's copy)."""
     family, _, rest = name.partition("/")
     if task and not (task == "goal" and family == "ant" or family == "dmc" and task == rest):
         own = {"dmc": f"its own task, {rest}", "ant": "goal"}.get(family)
@@ -71,7 +73,7 @@ def make(name: str, episode_length: int | None = None, action_range: float | Non
         from discodance.envs import gym
         return gym.from_gymnasium(rest, position=gym.parse_position(position),
                                   coverage_range=gym.parse_range(coverage_range), episode_length=episode_length,
-                                  env_kwargs=gym.parse_kwargs(env_kwargs))
+                                  env_kwargs=gym.parse_kwargs(env_kwargs), trusted=trusted)
     if env_kwargs or position or coverage_range:
         raise ConfigError(f"env_kwargs, position and coverage_range are settings of gym/<id> environments; "
                           f"{name} has its own: leave them empty")
@@ -89,6 +91,8 @@ def make(name: str, episode_length: int | None = None, action_range: float | Non
     if family in FAMILIES and rest:
         if rest in PAPER_MAZES:
             layout = paper_layout(rest)
+        elif maze_file is not None:
+            layout = load_maze_file(maze_file, name=Path(rest).stem)
         elif Path(rest).suffix or "/" in rest or Path(rest).exists():
             layout = load_maze_file(rest)
         else:
@@ -99,6 +103,28 @@ def make(name: str, episode_length: int | None = None, action_range: float | Non
             return HostEnv(NumpyMaze(layout, name, episode_length=episode_length, action_range=action_range))
         return Maze2D(layout, name, episode_length=episode_length, action_range=action_range)
     raise _unknown(name)
+
+
+def check_name(name: str) -> None:
+    """Refuse (ConfigError, with close matches) a name no family knows, without building the
+    environment: a sweep names every run's folder after its environment before any runs."""
+    family, _, rest = name.partition("/")
+    if family == "gym" and rest:
+        return  # (whether Gymnasium registers the id is known only when it is made)
+    if family in FAMILIES and rest and rest not in PAPER_MAZES:
+        if not Path(rest).is_file():
+            raise ConfigError(f"maze file {rest!r} does not exist; give a path to a text map or one of "
+                              f"maze/{', maze/'.join(PAPER_MAZES)}")
+        return
+    if name not in known_envs():
+        raise _unknown(name)
+
+
+def drawn_maze(name: str) -> Path | None:
+    """The map file a name draws its maze from (``maze/path/to/map.txt``), or None (a paper maze,
+    another family)."""
+    family, _, rest = name.partition("/")
+    return Path(rest) if family in FAMILIES and rest and rest not in PAPER_MAZES else None
 
 
 def maze_level(name: str) -> str:

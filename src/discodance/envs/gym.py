@@ -35,6 +35,7 @@ import importlib
 import importlib.util
 import json
 import math
+import sys
 from typing import Callable
 
 import numpy as np
@@ -42,6 +43,21 @@ import numpy as np
 from discodance.core.errors import ConfigError
 
 PREFIX = "gym/"
+# The modules a ``gym/<module>:<id>`` name may import in this process: those its user named, on
+# the command line (``--import``, or ``--env`` of a new run) or in Python. A name read from a run
+# directory (config.json is data) imports nothing else (``maker(..., trusted=False)``).
+_TRUSTED: set[str] = set()
+
+
+def trust_module(module: str) -> None:
+    """Let ``gym/<module>:<id>`` names read from run directories import ``module``."""
+    _TRUSTED.add(module)
+
+
+def module_of(name: str) -> str:
+    """The module a Gymnasium environment name imports: ``gym/pkg.envs:My-v0`` -> ``pkg.envs``; '' if none."""
+    rest = name[len(PREFIX):] if name.startswith(PREFIX) else name
+    return rest.rpartition(":")[0]
 # the handle's fields ahead of the observation in the simulator's state vector
 POOL, ROW, GENERATION, TERMINAL, ENDED, REWARD, OBS = range(7)
 
@@ -327,16 +343,24 @@ def as_gymnasium(sim: GymSim):
 
 
 # ---------------------------------------------------------------- making one
-def maker(env_or_id, env_kwargs: dict | None = None, episode_length: int | None = None) -> tuple[Callable, str]:
+def maker(env_or_id, env_kwargs: dict | None = None, episode_length: int | None = None,
+          trusted: bool = True) -> tuple[Callable, str]:
     """A function that makes one environment, and the environment's name (``gym/<id>``).
 
     ``env_or_id``: a registered id (``"Ant-v5"``, or ``"my_package.envs:MyEnv-v0"`` to import the
     module that registers it), a function returning a new environment, or an environment
-    with a spec (made again from its spec for each copy)."""
-    gym = _gymnasium()
+    with a spec (made again from its spec for each copy). ``trusted=False``: the id was read
+    from a run directory, and a module it names is imported only if the user named it too
+    (``trust_module``) or it is imported already."""
     kwargs = dict(env_kwargs or {})
     if isinstance(env_or_id, str):
         name, (module, _, env_id) = PREFIX + env_or_id, env_or_id.rpartition(":")
+        if module and not trusted and module not in _TRUSTED and module not in sys.modules:
+            raise ConfigError(f"{name} imports the Python module {module!r}, and discodance imports nothing a run "
+                              f"directory names: if you trust that module, name it on the command line, "
+                              f"`discodance --import {module} ...`")
+    gym = _gymnasium()
+    if isinstance(env_or_id, str):
         if module:  # "my_package.envs:MyEnv-v0": the module registers the id
             try:
                 importlib.import_module(module)
@@ -393,16 +417,16 @@ def _unregistered(env_id: str, error) -> str:
 
 
 def from_gymnasium(env_or_id, position=None, coverage_range=None, episode_length: int | None = None,
-                   env_kwargs: dict | None = None):
+                   env_kwargs: dict | None = None, trusted: bool = True):
     """A Gymnasium environment as a discodance environment (``HostEnv``).
 
     ``position``: observation indices, or a function of the observation (JAX arrays), that the
     discriminator sees and coverage counts (default: the whole observation, no coverage);
     ``coverage_range``: ((xmin, xmax), (ymin, ymax)) for a 2-D position; ``episode_length``:
     T (default: the spec's time limit); ``env_kwargs``: for an id, the keyword arguments of
-    ``gymnasium.make``."""
+    ``gymnasium.make``; ``trusted``: as ``maker``'s."""
     from discodance.envs.host import HostEnv
-    make_one, name = maker(env_or_id, env_kwargs, episode_length)
+    make_one, name = maker(env_or_id, env_kwargs, episode_length, trusted)
     if isinstance(position, str):
         position = parse_position(position)
     if isinstance(coverage_range, str):

@@ -202,7 +202,13 @@ DEFAULT_USER_ACTION_RANGE = 1.0
 DEFAULT_USER_EPISODE_LENGTH = 50
 
 
-def load_maze_file(path: str | Path) -> MazeLayout:
+# The largest drawn maze: every step checks the agent against every wall, and coverage's buckets
+# and the figures grow with it (the paper's largest maze, Bottleneck, is 10 x 10 cells).
+MAX_MAZE_SIDE = 64
+MAX_MAZE_BYTES = 1 << 20
+
+
+def load_maze_file(path: str | Path, name: str | None = None) -> MazeLayout:
     """Read a maze drawn as text.
 
     Two formats, told apart by the first map line:
@@ -215,13 +221,20 @@ def load_maze_file(path: str | Path) -> MazeLayout:
       four columns, ``S`` start, ``.`` or space open, ``#`` a cell outside the maze.
 
     Lines starting with ``;`` are comments. Coordinates: column c, row r (top row
-    first) is the cell centred on (c, rows - 1 - r).
+    first) is the cell centred on (c, rows - 1 - r). ``name``: the layout's (default: the file's stem).
     """
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"maze file {str(path)!r} does not exist; give a path to a text map "
                           f"or one of maze/{', maze/'.join(PAPER_MAZES)}")
-    text = path.read_text()
+    if path.stat().st_size > MAX_MAZE_BYTES:
+        raise MazeFileError(f"{path}: {path.stat().st_size:,} bytes is no maze map (at most {MAX_MAZE_BYTES:,}: "
+                            f"{MAX_MAZE_SIDE} x {MAX_MAZE_SIDE} cells)")
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise MazeFileError(f"{path}: byte {err.start + 1} is not UTF-8 text ({err.reason}); a map is plain text "
+                            f"of '#', '.', 'S' (docs/environments.md)") from None
     lines = [(i + 1, line.rstrip("\n\r")) for i, line in enumerate(text.splitlines())]
     lines = [(n, line) for n, line in lines if not line.lstrip().startswith(";")]
     while lines and not lines[-1][1].strip():
@@ -230,11 +243,15 @@ def load_maze_file(path: str | Path) -> MazeLayout:
         lines.pop(0)
     if not lines:
         raise MazeFileError(f"{path}: the file holds no map")
-    name = path.stem
-    if lines[0][1].lstrip().startswith("+"):
-        layout = _parse_wall_map(path, name, lines)
-    else:
-        layout = _parse_block_map(path, name, lines)
+    name = name or path.stem
+    walled = lines[0][1].lstrip().startswith("+")
+    # a wall map draws a cell in 4 columns and 2 lines, a block map in one character
+    rows = (len(lines) - 1) // 2 if walled else len(lines)
+    width = max((len(line.rstrip()) - 1) // 4 if walled else len(line) for _, line in lines)
+    if max(rows, width) > MAX_MAZE_SIDE:
+        raise MazeFileError(f"{path}: the map is {width} x {rows} cells, more than {MAX_MAZE_SIDE} a side: every "
+                            f"step checks the agent against every wall; draw it coarser")
+    layout = (_parse_wall_map if walled else _parse_block_map)(path, name, lines)
     _check_enclosed(path, layout)
     return layout
 

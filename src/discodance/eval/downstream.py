@@ -7,13 +7,14 @@ mean) of every seed of the finetuning runs under a folder; SCRATCH runs form the
 
 from __future__ import annotations
 
-import json
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-from discodance.core.rundir import CONFIG, EVAL, RETURNS, read_table
+from discodance.core.errors import DiscoDanceError
+from discodance.core.rundir import CONFIG, EVAL, RETURNS, read_json, read_table
+from discodance.eval.summary import skip_broken
 
 # Appendix E.2: returns after 100k finetuning frames, mean and std over 15 seeds.
 TASKS = ("cheetah_run", "cheetah_run_backward", "cheetah_flip", "cheetah_flip_backward",
@@ -52,9 +53,15 @@ def finetune_runs(folder: Path):
         config_path = path.parent / CONFIG
         if not config_path.exists():
             continue
-        config = json.loads(config_path.read_text())
-        if config.get("task"):
-            yield path.parent, config, json.loads(path.read_text())
+        try:
+            config = read_json(config_path)
+            if config.get("task"):
+                summary = read_json(path)
+                for key in ("seeds", "return", "task", "method"):
+                    summary[key]  # noqa: B018 (a run without them is broken)
+                yield path.parent, config, summary
+        except (DiscoDanceError, KeyError) as err:
+            skip_broken(path.parent, err)
 
 
 def collect(folder: Path) -> dict[tuple[str, str], dict[int, float]]:

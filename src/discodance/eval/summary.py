@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -37,3 +38,13 @@ def mean_std(values) -> tuple[float, float]:
     """Mean and sample standard deviation (ddof 1; 0 for a single value)."""
     v = np.asarray(list(values), float)
     return float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else 0.0
+
+
+_SKIPPED: set[str] = set()
+
+
+def skip_broken(run_dir: Path, err: Exception) -> None:
+    """Name a run that cannot be read (once per process) and go on with the others."""
+    if str(run_dir) not in _SKIPPED:
+        _SKIPPED.add(str(run_dir))
+        print(f"discodance: skipping {run_dir}: {err}", file=sys.stderr)

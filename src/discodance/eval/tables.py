@@ -12,15 +12,15 @@ deviations from the paper's mean (gaps.md).
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
-from discodance.core.rundir import CONFIG, COVERAGE, EVAL
+from discodance.core.errors import DiscoDanceError
+from discodance.core.rundir import CONFIG, COVERAGE, EVAL, read_json
 from discodance.eval import paper, stats
-from discodance.eval.summary import at_budget, evaluations, mean_std
+from discodance.eval.summary import at_budget, evaluations, mean_std, skip_broken
 from discodance.config import flatten, migrate
 from discodance.presets import run_label
 
@@ -80,30 +80,38 @@ def collect(sweep_dir: Path, at: int | None = None, actions: str = "sampled") ->
     for path in sorted(Path(sweep_dir).rglob(marker)):
         if not (path.parent / CONFIG).exists():
             continue
-        config = json.loads((path.parent / CONFIG).read_text())
-        if config.get("task"):  # a finetuning run: its tables are eval/downstream.py's
-            continue
-        if at is None:
-            summary = json.loads(path.read_text())
-            config = {**config, **_protocol(summary)}
-            coverage, horizon = protocol_coverage(summary, actions, horizon_of(config))
-            if coverage is None or all(c is None for c in coverage):  # (no 2-D position, as on DMC)
-                continue
-            seeds = summary.get("seeds") or range(config.get("seed", 0), config.get("seed", 0) + len(coverage))
-            chosen = {seed: (steps, cov, steps) for seed, steps, cov in zip(seeds, summary["env_steps"], coverage)}
-        else:
-            if own_actions(config) != actions:
-                continue
-            horizon = horizon_of(config)
-            chosen = {seed: (*at_budget(evals, at), evals[-1][0]) for seed, evals in evaluations(path.parent).items()}
-        if not chosen:
-            continue
-        maze = config["env"].partition("/")[2] if config["env"].startswith("maze/") else config["env"]
-        label = run_label(config) + (" [whole executions]" if horizon == "execution" else "")
-        cell = cells.setdefault((maze, label), Cell({}, paper.BUDGET.get(maze, config["steps"])))
-        for seed, (steps, coverage, reach) in chosen.items():
-            cell.add(seed, steps, coverage, reach)
+        try:
+            _collect_run(cells, path, at, actions)
+        except (DiscoDanceError, KeyError, TypeError, ValueError, AttributeError) as err:
+            skip_broken(path.parent, err)
     return cells
+
+
+def _collect_run(cells: dict, path: Path, at: int | None, actions: str) -> None:
+    """Add one run (``path``, its eval.json or coverage.csv) to ``cells``."""
+    config = read_json(path.parent / CONFIG)
+    if config.get("task"):  # a finetuning run: its tables are eval/downstream.py's
+        return
+    if at is None:
+        summary = read_json(path)
+        config = {**config, **_protocol(summary)}
+        coverage, horizon = protocol_coverage(summary, actions, horizon_of(config))
+        if coverage is None or all(c is None for c in coverage):  # (no 2-D position, as on DMC)
+            return
+        seeds = summary.get("seeds") or range(config.get("seed", 0), config.get("seed", 0) + len(coverage))
+        chosen = {seed: (steps, cov, steps) for seed, steps, cov in zip(seeds, summary["env_steps"], coverage)}
+    else:
+        if own_actions(config) != actions:
+            return
+        horizon = horizon_of(config)
+        chosen = {seed: (*at_budget(evals, at), evals[-1][0]) for seed, evals in evaluations(path.parent).items()}
+    if not chosen:
+        return
+    maze = config["env"].partition("/")[2] if config["env"].startswith("maze/") else config["env"]
+    label = run_label(config) + (" [whole executions]" if horizon == "execution" else "")
+    cell = cells.setdefault((maze, label), Cell({}, paper.BUDGET.get(maze, config["steps"])))
+    for seed, (steps, coverage, reach) in chosen.items():
+        cell.add(seed, steps, coverage, reach)
 
 
 def own_actions(config: dict) -> str:

@@ -8,6 +8,7 @@ so a run resumed from a checkpoint continues exactly as if it had never stopped.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import signal
@@ -24,7 +25,8 @@ import numpy as np
 from discodance import envs, methods
 from discodance.config import Config
 from discodance.core import rundir
-from discodance.core.errors import CheckpointError, ConfigError, TrainingDiverged
+from discodance.core.errors import CheckpointError, ConfigError, RunFileError, RunInterrupted, TrainingDiverged
+from discodance.core.rundir import os_error
 from discodance.core.rundir import CONFIG, EVAL, ROLLOUTS
 from discodance.eval.coverage import BINS, coverage_counts, observed_extent
 from discodance.train import checkpoint as ckpt
@@ -58,10 +60,21 @@ class Run:
             self.lock.release()
 
 
-def make_env(cfg: Config):
+def make_env(cfg: Config, run_dir: Path | None = None, trusted: bool = True):
+    """The run's environment. ``run_dir``: the run it is opened from (a drawn maze is read from
+    the run's own copy, checked against its hash). ``trusted=False``: the config was read from a
+    run directory, so a Gymnasium module it names is imported only if the user named it too."""
+    maze_file = None
+    if run_dir is not None and envs.drawn_maze(cfg.env) and (Path(run_dir) / rundir.MAZE).exists():
+        maze_file = Path(run_dir) / rundir.MAZE
+        digest = rundir.sha256(maze_file)
+        if cfg.maze_sha256 and digest != cfg.maze_sha256:
+            raise CheckpointError(f"{maze_file} was changed after the run began (its SHA-256 is {digest[:12]}..., the "
+                                  f"run's config.json records {cfg.maze_sha256[:12]}...): the run would go on in "
+                                  f"another maze. Restore the file, or train the new map as a new run")
     return envs.make(cfg.env, episode_length=cfg.episode_length or None, action_range=cfg.action_range or None,
                      ant_gear=cfg.ant_gear or None, env_kwargs=cfg.env_kwargs, position=cfg.position,
-                     coverage_range=cfg.coverage_range, task=cfg.task)
+                     coverage_range=cfg.coverage_range, task=cfg.task, trusted=trusted, maze_file=maze_file)
 
 
 def build_engine(cfg: Config, env) -> Engine:
@@ -84,30 +97,36 @@ def seed_keys(cfg: Config, purpose: int, chunk: int = 0):
 
 def read_config(run_dir: Path) -> Config:
     path = Path(run_dir) / CONFIG
+    if Path(run_dir).exists() and not Path(run_dir).is_dir():
+        raise CheckpointError(f"{run_dir} is a file, not a run directory")
     if not path.exists():
         raise CheckpointError(f"{run_dir} is not a run directory (no {CONFIG}); train one with "
                               f"`discodance train --out {run_dir}`")
-    try:
-        values = json.loads(path.read_text())
-    except json.JSONDecodeError as err:
-        raise CheckpointError(f"{path} is not valid JSON ({err}); restore it or start a new run") from None
+    values = rundir.read_json(path)
     try:
         return Config.from_dict(values)
     except ConfigError as err:
         raise CheckpointError(f"{path} cannot be read by this version of discodance: {err}") from None
 
 
-def open_run(run_dir: str | Path, lock: bool = False) -> Run:
-    """Open an existing run directory (for resume, eval and plot); ``lock``: for writing."""
+def open_run(run_dir: str | Path, lock: bool = False, checkpoint: bool = False) -> Run:
+    """Open an existing run directory (for resume, eval and plot); ``lock``: for writing;
+    ``checkpoint``: its checkpoint, if any, checked against its config before anything is
+    built. The run's files are data: its config names no code that opening it would import."""
     run_dir = Path(run_dir)
     cfg = read_config(run_dir)
+    env = make_env(cfg, run_dir, trusted=False)
+    path = ckpt.find(run_dir) if checkpoint else None
+    if path is not None:
+        check_writer(path, ckpt.read_meta(path), cfg)
+    engine = build_engine(cfg, env)
     held = rundir.RunLock(run_dir).acquire() if lock else None
-    env = make_env(cfg)
-    return Run(dir=run_dir, cfg=cfg, env=env, engine=build_engine(cfg, env), lock=held)
+    return Run(dir=run_dir, cfg=cfg, env=env, engine=engine, lock=held)
 
 
 def new_run(cfg: Config, run_dir: str | Path) -> Run:
-    """Create a run directory, lock it and write its resolved config."""
+    """Create a run directory, lock it and write its resolved config (a drawn maze: its copy,
+    the run's own from then on)."""
     run_dir = Path(run_dir)
     if run_dir.exists() and not run_dir.is_dir():
         raise ConfigError(f"--out {run_dir} is a file; give a folder for the run (it is created if missing)")
@@ -116,13 +135,67 @@ def new_run(cfg: Config, run_dir: str | Path) -> Run:
                           f"or choose another --out")
     env = make_env(cfg)  # fail on a bad env or setting before creating anything
     engine = build_engine(cfg, env)
+    rundir.writable(run_dir)
+    source = envs.drawn_maze(cfg.env)
     run_dir.mkdir(parents=True, exist_ok=True)
     held = rundir.RunLock(run_dir).acquire()
-    if (run_dir / CONFIG).exists():  # another process made it in the meantime
+    try:
+        if (run_dir / CONFIG).exists():  # another process made it in the meantime
+            raise ConfigError(f"{run_dir} already holds a run; continue it with `discodance train --resume "
+                              f"{run_dir}`")
+        if source is not None:  # the run's own copy of its map, which a later edit of the source cannot change
+            copy = run_dir / rundir.MAZE
+            rundir.replace_atomically(copy, lambda f: f.write(source.read_bytes()))
+            cfg = cfg.replace(maze_sha256=rundir.sha256(copy))
+            env = make_env(cfg, run_dir)
+            engine = build_engine(cfg, env)
+        rundir.write_text(run_dir / CONFIG, cfg.to_json() + "\n")
+    except BaseException:
         held.release()
-        raise ConfigError(f"{run_dir} already holds a run; continue it with `discodance train --resume {run_dir}`")
-    rundir.write_text(run_dir / CONFIG, cfg.to_json() + "\n")
+        raise
     return Run(dir=run_dir, cfg=cfg, env=env, engine=engine, lock=held)
+
+
+# The checkpoint format: 2 records what wrote it (``writer``); 1 (no ``format`` in its metadata) did not.
+CHECKPOINT_FORMAT = 2
+# Settings that say how long a run is, how it is evaluated and kept, not what its state holds: a
+# checkpoint is the same run's whichever of these its config.json now has.
+_NOT_LEARNING = ("steps", "variant", "eval_every", "eval_episodes", "eval_deterministic", "checkpoint_every",
+                 "maze_sha256")
+
+
+def learning_settings(cfg: Config) -> dict:
+    """The settings a checkpoint's state was trained under, by command-line name."""
+    return {key: value for key, value in cfg.to_flat().items() if key not in _NOT_LEARNING}
+
+
+def writer(cfg: Config) -> dict:
+    """What a checkpoint records of the run that wrote it (its metadata's ``writer``)."""
+    settings = learning_settings(cfg)
+    digest = hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()
+    return {"format": CHECKPOINT_FORMAT, "method": cfg.method, "env": cfg.env, "settings_sha256": digest,
+            "settings": settings}
+
+
+def check_writer(path: Path, meta: dict, cfg: Config) -> None:
+    """Refuse a checkpoint another run's config wrote, naming the settings that differ (a
+    checkpoint of format 1 records nothing and is taken as the config's)."""
+    found = meta.get("writer")
+    if not isinstance(found, dict):
+        if meta.get("format", 1) > CHECKPOINT_FORMAT:
+            raise CheckpointError(f"{path} was written by a newer version of discodance (format {meta['format']}); "
+                                  f"upgrade discodance to read it")
+        return
+    if found.get("format", CHECKPOINT_FORMAT) > CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{path} was written by a newer version of discodance (format {found['format']}); "
+                              f"upgrade discodance to read it")
+    have, written = learning_settings(cfg), found.get("settings") or {}
+    differ = [f"{key}={written[key]!r} in the checkpoint, {have[key]!r} in config.json"
+              for key in sorted(have) if key in written and written[key] != have[key]]
+    if differ:
+        shown = "; ".join(differ[:4]) + (f"; and {len(differ) - 4} more" if len(differ) > 4 else "")
+        raise CheckpointError(f"{path} was written by another run than {path.parent / CONFIG} describes ({shown}): "
+                              f"restore that run's config.json, or start a new run")
 
 
 def load_state(run: Run):
@@ -131,6 +204,7 @@ def load_state(run: Run):
     if path is None:
         raise CheckpointError(f"{run.dir} has no checkpoint yet; train it first (or wait for the first "
                               f"checkpoint, every {run.cfg.checkpoint_every} steps)")
+    check_writer(path, ckpt.read_meta(path), run.cfg)
     template = jax.eval_shape(run.engine.init, run.keys(_INIT), budgets(run.cfg))
     state, meta = ckpt.load(path, template)
     return state._replace(budget=budgets(run.cfg)), meta  # the config's: a resume may have raised it
@@ -176,36 +250,55 @@ class Trainer:
         self.saved_chunk = meta["chunk"] if "env_steps" in meta else None  # the chunk of the last checkpoint
         self._stop_requested = False
         self._last_eval = (None, None)  # (chunk, result) of the last evaluation
+        self.restarted = False  # a resume that found no checkpoint and began again at step 0
 
     @classmethod
     def start(cls, cfg: Config, run_dir) -> "Trainer":
         run = new_run(cfg, run_dir)
         try:
-            state = run.engine.init(run.keys(_INIT), budgets(cfg))
-            if run.engine.warmup_episodes:
-                state = run.engine.warmup(state)
+            return cls._from_step_zero(run)
         except BaseException:
             run.close()
             raise
+
+    @classmethod
+    def _from_step_zero(cls, run: Run, restart: bool = False) -> "Trainer":
+        """A run's training from its first step (``restart``: its directory's tables of an
+        earlier start that never checkpointed are cleared)."""
+        cfg = run.cfg
+        state = run.engine.init(run.keys(_INIT), budgets(cfg))
+        if run.engine.warmup_episodes:
+            state = run.engine.warmup(state)
         meta = {"chunk": 0, "next_eval": cfg.eval_every, "next_checkpoint": cfg.checkpoint_every}
         trainer = cls(run, state, meta)
-        trainer.log = RunLog(run.dir, run.seeds)
+        trainer.restarted = restart
+        trainer.log = RunLog(run.dir, run.seeds, resume_after_chunk=0 if restart else None,
+                             resume_steps=[0] * len(run.seeds) if restart else None)
         return trainer
 
     @classmethod
     def resume(cls, run_dir, steps: int | None = None) -> "Trainer":
-        """Continue a run from its last checkpoint; ``steps`` raises its budget."""
-        run = open_run(run_dir, lock=True)
+        """Continue a run from its last checkpoint; ``steps`` raises its budget. A run stopped
+        before its first checkpoint starts again from step 0 (``restarted``). Every check and
+        load comes before the first write, so a command that fails changes nothing."""
+        run = open_run(run_dir, lock=True, checkpoint=True)
         try:
-            if steps is not None and steps != run.cfg.steps:
-                if steps < run.cfg.steps:
-                    raise ConfigError(f"--steps {steps:,} is below the run's budget of {run.cfg.steps:,}; a budget "
-                                      f"can only grow on resume")
-                if ckpt.find(run.dir) is None:  # refuse a run without checkpoint before changing its config
-                    load_state(run)
-                run.cfg = run.cfg.replace(steps=steps)  # the engine stays: the budget is data of the state
+            if steps is not None and steps < run.cfg.steps:
+                raise ConfigError(f"--steps {steps:,} is below the run's budget of {run.cfg.steps:,}; a budget "
+                                  f"can only grow on resume")
+            raised = run.cfg.replace(steps=steps).validated() if steps is not None else run.cfg
+            for table in rundir.TABLES:  # a malformed table is named before anything is written
+                rundir.read_table(run.dir / table)
+            if ckpt.find(run.dir) is None:
+                state = meta = None
+            else:
+                state, meta = load_state(run)
+            if raised is not run.cfg:
+                run.cfg = raised  # the engine stays: the budget is data of the state
                 rundir.write_text(run.dir / CONFIG, run.cfg.to_json() + "\n")
-            state, meta = load_state(run)
+            if state is None:
+                return cls._from_step_zero(run, restart=True)
+            state = state._replace(budget=budgets(run.cfg))
         except BaseException:
             run.close()
             raise
@@ -245,11 +338,24 @@ class Trainer:
             if self.saved_chunk != self.chunk:  # every run ends with a checkpoint, so it can be extended
                 self.save()
             return self.final_evaluation()
+        except KeyboardInterrupt:
+            raise RunInterrupted(f"interrupted: {self.saved()}") from None
+        except OSError as err:
+            raise RunFileError(f"{os_error(err)}; {self.saved()}") from None
         finally:
             signal.signal(signal.SIGINT, previous)
             display.close()
             self.log.close()
             self.run.close()
+
+    def saved(self) -> str:
+        """What of the run is safe on disk, and how to go on."""
+        where = self.run.dir
+        if self.last_checkpoint_steps is None:
+            return (f"no checkpoint was written yet, so nothing of this training was saved; `discodance train "
+                    f"--resume {where}` starts it again from step 0")
+        return (f"the last checkpoint, at env step {min(self.last_checkpoint_steps):,}, is kept in {where}; "
+                f"`discodance train --resume {where}` continues from it")
 
     def _on_interrupt(self, signum, frame):
         if self._stop_requested:  # a second Ctrl-C: stop now
@@ -302,7 +408,7 @@ class Trainer:
     def save(self) -> None:
         steps = [int(s) for s in self.env_steps]
         meta = {"chunk": self.chunk, "next_eval": self.next_eval, "next_checkpoint": self.next_checkpoint,
-                "env_steps": steps, "seeds": self.run.seeds, "time": time.time()}
+                "env_steps": steps, "seeds": self.run.seeds, "time": time.time(), "writer": writer(self.cfg)}
         ckpt.save(self.run.dir, jax.device_get(self.state), meta)
         self.last_checkpoint_steps, self.saved_chunk = steps, self.chunk
 
