@@ -24,7 +24,7 @@ def quadruped():
 def _set_qpos_qvel(sim, qpos=None, qvel=None):
     """A state with the given qpos / qvel (others from a reset), forwarded into the physics."""
     state = sim.reset(np.array([0], np.uint32))[0]
-    nq, nv = sim.model.nq, sim.model.nv
+    nq, nv = sim.model.nq, sim.model.nv  # (the physics state: time, qpos, qvel, ...)
     if qpos is not None:
         state[1:1 + nq] = qpos
     if qvel is not None:
@@ -98,9 +98,9 @@ def test_a_still_upright_quadruped_stands_at_about_one_per_step(quadruped):
     with physics.reset_context():
         _find_non_contacting_height(physics, np.array([1.0, 0, 0, 0]))
     import mujoco
-    state = np.empty(quadruped.state_dim)
+    state = np.empty(quadruped.physics_dim)
     mujoco.mj_getState(quadruped.model, quadruped.data, state, quadruped._kind)
-    states = state[None]
+    states = np.concatenate([state, quadruped.data.sensordata[quadruped._late]])[None]
     rewards = []
     for _ in range(100):
         states = quadruped.step(states, np.zeros((1, 12), np.float32), np.zeros(1, np.uint32))
@@ -115,6 +115,30 @@ def test_resets_follow_their_seed_and_steps_are_functions_of_state_and_action(qu
     action = np.random.default_rng(1).uniform(-1, 1, (3, 12)).astype(np.float32)
     np.testing.assert_array_equal(quadruped.step(a, action, np.zeros(3, np.uint32)),
                                   quadruped.step(a.copy(), action, np.ones(3, np.uint32)))
+
+
+@pytest.mark.parametrize("task", ["quadruped_walk", "cheetah_run"])
+def test_observations_and_rewards_are_dm_controls_as_urlb_builds_the_environment(task):
+    """The same seed and the same actions for 120 steps, here and in dm_control's own environment
+    (``suite.load`` with actions rescaled from [-1, 1] to the actuators' ranges, URLB's wrapper):
+    every observation and reward agrees, the quadruped's accelerometer and toe force/torque too
+    (dm_control's step leaves those as its last substep computed them)."""
+    from dm_control import suite
+    domain, _, name = task.partition("_")
+    sim = DmcSim(task, f"dmc/{task}", rewarded=True)
+    theirs = suite.load(domain, name, task_kwargs={"random": 7})
+    first = theirs.reset()
+    states = sim.reset(np.array([7], np.uint32))
+    flat = lambda obs: np.concatenate([np.asarray(v, np.float64).ravel() for v in obs.values()])  # noqa: E731
+    np.testing.assert_allclose(sim.observe(states)[0], flat(first.observation), rtol=1e-5, atol=1e-5)
+    spec = theirs.action_spec()
+    rng = np.random.default_rng(0)
+    for _ in range(120):
+        a = rng.uniform(-1, 1, (1, sim.action_dim)).astype(np.float32)
+        step = theirs.step(spec.minimum + (a[0].astype(np.float64) + 1) / 2 * (spec.maximum - spec.minimum))
+        states = sim.step(states, a, np.zeros(1, np.uint32))
+        np.testing.assert_allclose(sim.observe(states)[0], flat(step.observation), rtol=1e-5, atol=1e-5)
+        assert sim.reward(states)[0] == pytest.approx(step.reward, abs=1e-5)
 
 
 @pytest.mark.slow

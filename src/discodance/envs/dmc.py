@@ -21,8 +21,13 @@ gives each task's, the suite's three and URLB's five written here from
 (each a ``dm_control.utils.rewards.tolerance`` with a linear sigmoid). The discriminator sees
 the whole observation (the paper, Section 4.1); coverage is not defined for these domains.
 
-The simulator state is MuJoCo's full physics state; an env step is ``mujoco.rollout`` of the
-domain's substeps (cheetah 1 of 0.01 s, quadruped 4 of 0.005 s) from it.
+The simulator state is MuJoCo's full physics state, then the values of the sensors MuJoCo
+computes in its acceleration stage (the quadruped's accelerometer and toe force/torque sensors);
+an env step is ``mujoco.rollout`` of the domain's substeps (cheetah 1 of 0.01 s, quadruped 4 of
+0.005 s) from it. Those sensors are kept because dm_control's step ends with ``mj_step1``, which
+recomputes the position and velocity sensors at the new state and leaves the acceleration ones
+as the last substep computed them, before its integration: URLB's observation holds those
+values, which a ``mj_forward`` at the new state would change (``observe`` puts them back).
 """
 
 from __future__ import annotations
@@ -95,7 +100,13 @@ class DmcSim:
         self.model, self.data = self.physics.model.ptr, self.physics.data.ptr
         self._mujoco, self._rollout = mujoco, rollout
         self._kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
-        self.state_dim = mujoco.mj_stateSize(self.model, self._kind)
+        self.physics_dim = mujoco.mj_stateSize(self.model, self._kind)
+        # sensordata entries of the acceleration-stage sensors, kept after the physics state
+        m = self.model
+        self._late = np.array([m.sensor_adr[i] + k for i in range(m.nsensor)
+                               if m.sensor_needstage[i] == mujoco.mjtStage.mjSTAGE_ACC
+                               for k in range(m.sensor_dim[i])], np.int64)
+        self.state_dim = self.physics_dim + len(self._late)
         self.substeps = DOMAINS[self.domain]
         self.episode_length = episode_length or EPISODE_LENGTH
         self.action_dim, self.action_range = self.model.nu, 1.0
@@ -108,17 +119,19 @@ class DmcSim:
         states = np.empty((len(seeds), self.state_dim))
         for i, seed in enumerate(seeds):
             self._task._random = np.random.RandomState(int(seed))
-            with self.physics.reset_context():
+            with self.physics.reset_context():  # (its exit forwards the physics, actuation off)
                 self._task.initialize_episode(self.physics)
-            self._mujoco.mj_getState(self.model, self.data, states[i], self._kind)
+            self._mujoco.mj_getState(self.model, self.data, states[i, :self.physics_dim], self._kind)
+            states[i, self.physics_dim:] = self.data.sensordata[self._late]
         return states
 
     def step(self, states: np.ndarray, actions: np.ndarray, seeds: np.ndarray) -> np.ndarray:
         a = np.clip(np.asarray(actions, np.float64), -1.0, 1.0)
         control = (self._lo + (a + 1.0) / 2.0 * (self._hi - self._lo))[:, None, :]
-        out, _ = self._rollout.rollout(self.model, self.data, np.asarray(states, np.float64),
-                                       np.repeat(control, self.substeps, axis=1), nstep=self.substeps)
-        return out[:, -1]
+        out, sensors = self._rollout.rollout(self.model, self.data,
+                                             np.asarray(states, np.float64)[:, :self.physics_dim],
+                                             np.repeat(control, self.substeps, axis=1), nstep=self.substeps)
+        return np.concatenate([out[:, -1], sensors[:, -1][:, self._late]], axis=1)
 
     def observe(self, states: np.ndarray) -> np.ndarray:
         out = np.empty((len(states), self.obs_dim), np.float32)
@@ -143,10 +156,13 @@ class DmcSim:
 
     # ---- helpers
     def _set(self, state: np.ndarray) -> None:
+        """The physics at ``state`` as dm_control's step leaves it (the module's docstring)."""
         mj = self._mujoco
-        mj.mj_setState(self.model, self.data, np.asarray(state, np.float64), self._kind)
+        state = np.asarray(state, np.float64)
+        mj.mj_setState(self.model, self.data, state[:self.physics_dim], self._kind)
         mj.mj_forward(self.model, self.data)
         mj.mj_subtreeVel(self.model, self.data)
+        self.data.sensordata[self._late] = state[self.physics_dim:]
 
     def _observation(self) -> np.ndarray:
         obs = self._task.get_observation(self.physics)

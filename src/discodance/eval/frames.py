@@ -32,8 +32,10 @@ def skill_frames(sim, actor, skills, steps: int, n_frames: int = 6, height: int 
     frames = np.zeros((len(skills), n_frames, height, width, 3), np.uint8)
     for t in range(steps + 1):
         if t in at:
+            kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
+            size = mujoco.mj_stateSize(sim.model, kind)  # (a simulator may keep more after it: dmc.py)
             for k, state in enumerate(states):
-                mujoco.mj_setState(sim.model, data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+                mujoco.mj_setState(sim.model, data, state[:size], kind)
                 mujoco.mj_forward(sim.model, data)
                 renderer.update_scene(data, camera=camera)
                 frames[k, at[t]] = renderer.render()
