@@ -5,6 +5,8 @@ shared out among them. The full method x maze matrix is the `matrix` tier:
 import json
 import re
 
+import numpy as np
+
 import pytest
 
 from conftest import RUN, set_args
@@ -18,7 +20,7 @@ SKILLS = {"disco-dance": {"skills": 4, "max_skills": 8, "growth_threshold": 4},
           "upside": {"max_skills": 8, "upside.n_max": 3, "upside.phase": 500}}
 # every maze trained by some method; the sweep tests train diayn on Y and Bottleneck too
 SMOKE = {"disco-dance": "bottleneck", "diayn": "y", "disdain": "w", "smm": "s", "aps": "empty", "lsd": "bottleneck",
-         "lsd-disco": "s", "upside": "w"}
+         "lsd-disco": "s", "upside": "w", "random": "y"}
 
 
 def train(tmp_path, method, maze, capsys, **more):
@@ -42,6 +44,18 @@ def train(tmp_path, method, maze, capsys, **more):
 def test_method_trains_evaluates_and_is_drawn(tmp_path, method, capsys):
     run = train(tmp_path, method, SMOKE[method], capsys)
     assert main(["plot", str(run)]) == 0
+    if method == "random":  # the floor: nothing learned, both protocols the same uniform rollouts
+        from conftest import checkpoint_arrays
+        from discodance.presets import resolve
+        from discodance.train.trainer import _INIT, Run, budgets, build_engine, make_env
+        summary = json.loads((run / "eval.json").read_text())
+        assert summary["protocols"]["sampled"] == summary["protocols"]["policy-mean"]
+        arrays = checkpoint_arrays(run / "checkpoint.npz")
+        cfg = resolve("maze/y", "random", {**RUN, "skills": 4, "max_skills": 4, "steps": 1500})
+        fresh = Run(run, cfg, make_env(cfg), build_engine(cfg, make_env(cfg)))
+        init = fresh.engine.init(fresh.keys(_INIT), budgets(cfg))
+        assert np.array_equal(arrays[".agent.actor['out']['w']"], np.asarray(init.agent.actor["out"]["w"]))
+        assert int(arrays[".updates"][0]) == 0
 
 
 @pytest.mark.slow
