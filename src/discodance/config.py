@@ -52,7 +52,8 @@ class Config:
     action_range: float = 0.0
     """Per-axis action bound r; 0 takes the environment's (0.95, or 1.0 for Bottleneck)."""
     ant_gear: float = 0.0
-    """The Ant mazes' actuator gear; 0 takes the maze's (30 on ant/u, 10 on ant/pi and ant/empty)."""
+    """The Ant mazes' actuator gear; 0 takes the maze's (30 on ant/u, 10 on ant/pi and ant/empty; the U-maze's
+    is uncertain between sources: docs/environments.md)."""
     env_kwargs: str = ""
     """gym/<id>: keyword arguments of gymnasium.make as a JSON object, e.g. '{"ctrl_cost_weight": 0.1}'."""
     position: str = ""
@@ -164,8 +165,8 @@ class Config:
     select_episodes: int = 1
     """Rollouts of each pretrained skill (policy mean) whose task return picks the finetuned skill."""
     success_radius: float = 0.5
-    """Ant goal reaching: an evaluation rollout succeeds when the torso comes within this
-    obstacle-aware distance (m) of the goal."""
+    """Ant goal reaching: an evaluation succeeds when the torso comes within this obstacle-aware
+    distance (m) of the goal at any step of any of its episodes."""
 
     # --- evaluation, logging, checkpoints -----------------------------------------------------
     eval_every: int = 100_000
