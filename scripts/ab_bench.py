@@ -25,8 +25,8 @@ os.sched_setaffinity(0, {0})
 import jax, jax.numpy as jnp, numpy as np
 from discodance.config import apply_overrides
 from discodance.presets import resolve
-from discodance.train.engine import make_engine
-from discodance.train.trainer import make_env
+from discodance.training.engine import make_engine
+from discodance.training.trainer import make_env
 cfg = resolve("maze/bottleneck", sys.argv[1], {**apply_overrides({}, sys.argv[2:]), "seeds": 1})
 engine = make_engine(cfg, make_env(cfg))
 keys = jnp.stack([jax.random.PRNGKey(0)])

@@ -23,7 +23,7 @@ from discodance.config import Config
 from discodance.core.rundir import CONFIG, EVAL, ROLLOUTS, write_json
 from discodance.eval.tables import horizon_of
 from discodance.eval.upside_horizon import cut_executions
-from discodance.train.trainer import protocol_summary
+from discodance.training.trainer import protocol_summary
 
 
 def episode_coverage(cfg: Config, config: dict, folder: Path) -> dict:

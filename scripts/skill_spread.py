@@ -15,7 +15,7 @@ import numpy as np
 
 from discodance.core.errors import CheckpointError
 from discodance.core.rundir import read_table
-from discodance.train.trainer import load_rollouts, open_run
+from discodance.training.trainer import load_rollouts, open_run
 
 
 def spread(run_dir: str) -> None:

@@ -708,14 +708,14 @@ def _(c):
     def refuse(path, write, sync=False):
         raise PermissionError(13, "Permission denied", str(path))
     c.monkeypatch.setattr(rundir, "replace_atomically", refuse)
-    c.monkeypatch.setattr("discodance.train.trainer.rundir.replace_atomically", refuse)
+    c.monkeypatch.setattr("discodance.training.trainer.rundir.replace_atomically", refuse)
     return ["eval", str(run), "--out", str(figures)]
 
 
 @case("disk-full-during-a-checkpoint", 2, "the disk is full", slow=True)
 def _(c):
     from discodance.config import apply_overrides
-    from discodance.train import checkpoint
+    from discodance.training import checkpoint
     run = c.config_only(steps=1000, **apply_overrides({}, TINY_RUN[1::2]))
 
     def full(*args, **kwargs):
@@ -726,7 +726,7 @@ def _(c):
 
 @case("ctrl-c-before-the-first-checkpoint", 130, "nothing of this training was saved", slow=True)
 def _(c):
-    from discodance.train.trainer import Trainer
+    from discodance.training.trainer import Trainer
 
     def interrupt(self):
         raise KeyboardInterrupt
@@ -750,7 +750,7 @@ def test_bad_input_gives_one_line_and_changes_nothing(name, tmp_path, request, m
     if name in NEEDS_RUN:
         request.getfixturevalue("trained")  # (trained before training is barred below)
     if name not in SLOW:  # a case that wrongly passed its checks would train for hours: it fails instead
-        from discodance.train.trainer import Trainer
+        from discodance.training.trainer import Trainer
 
         def trains(*args, **kwargs):
             raise AssertionError(f"{name} began to train")
@@ -781,7 +781,7 @@ def test_bad_input_gives_one_line_and_changes_nothing(name, tmp_path, request, m
     if code == 0:
         created = {p for p in created if tmp_path / "tables" not in Path(p).parents}
     if name in SLOW:
-        created = {p for p in created if Path(p).name not in rundir.TABLES + (rundir.CONFIG,)}
+        created = {p for p in created if Path(p).name not in rundir.TABLES + (rundir.CONFIG, rundir.PROVENANCE)}
     assert not created, created
 
 
@@ -878,7 +878,7 @@ def test_a_drawn_maze_is_part_of_its_run(tmp_path, monkeypatch, capsys):
     """The map is copied into the run: the run opens from any directory, and an edit of the
     source after the start changes nothing of the run (it once re-read the source, relative to
     the working directory, at every open: a resume trained in the edited maze)."""
-    from discodance.train.trainer import open_run
+    from discodance.training.trainer import open_run
     source = tmp_path / "maps" / "mine.txt"
     source.parent.mkdir()
     source.write_text(GOOD_MAP)

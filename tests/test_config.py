@@ -92,7 +92,7 @@ def test_continuous_skills_refuse_guidance():
 def test_readme_python_example_runs_after_import_discodance_alone():
     """The README's Python snippet, in a fresh interpreter: ``import discodance`` must bring
     ``discodance.eval`` (it once did not)."""
-    readme = (ROOT / "README.md").read_text()
+    readme = (ROOT / "README.md").read_text().partition("The environments follow Brax's functional convention")[2]
     snippet = re.search(r"```python\n(.*?)```", readme, re.S).group(1)
     assert snippet.startswith("import jax, discodance\n") and "discodance.eval.coverage" in snippet
     result = subprocess.run([sys.executable, "-c", snippet + "\nprint(coverage)"], capture_output=True, text=True,

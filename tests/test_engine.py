@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from discodance.presets import resolve
-from discodance.train.engine import make_engine
-from discodance.train.trainer import make_env
+from discodance.training.engine import make_engine
+from discodance.training.trainer import make_env
 
 
 # the engines here compile the programs test_runs.py trains: one worker runs both, once

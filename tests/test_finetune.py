@@ -1,4 +1,4 @@
-"""Downstream finetuning (train/finetune.py, envs/geodesic.py): the goal task's distance field
+"""Downstream finetuning (training/finetune.py, envs/geodesic.py): the goal task's distance field
 worked by hand, the initialisation protocol, the skill selection, SCRATCH, and a finetuning run
 end to end on an Ant maze."""
 
@@ -13,7 +13,7 @@ from discodance.agents import sac
 from discodance.cli import main
 from discodance.envs.geodesic import distance_field
 from discodance.presets import resolve
-from discodance.train.finetune import ENTROPY_COEF, finetune_config, only_skill, transplant
+from discodance.training.finetune import ENTROPY_COEF, finetune_config, only_skill, transplant
 
 SQRT2 = np.sqrt(2.0)
 
@@ -160,7 +160,7 @@ def test_upside_finetunes_only_leaves_whose_ancestors_leave_them_steps():
 @pytest.mark.slow
 def test_upside_finetunes_a_leaf_with_its_ancestors_frozen(tmp_path, capsys):
     from discodance.methods.upside import path_to_node, task_leaves
-    from discodance.train import finetune
+    from discodance.training import finetune
     # a tree that grows a level every 150 steps (every pair of children discriminable, at most 2)
     settings = {**PRETRAIN, "hidden_dim": 16, "max_skills": 8, "check_every": 150, "upside.T": 10, "upside.H": 10, "upside.phase": 150,
                 "upside.eta": 0.01, "upside.n_max": 2}

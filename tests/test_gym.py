@@ -205,8 +205,8 @@ def test_a_terminal_state_is_not_bootstrapped():
 
 def test_training_stores_the_terminal_transition_and_nothing_after_it(tiny):
     from discodance.presets import resolve
-    from discodance.train.engine import make_engine
-    from discodance.train import replay as rb
+    from discodance.training.engine import make_engine
+    from discodance.training import replay as rb
 
     cfg = resolve(f"gym/{LINE}", "diayn", {**tiny, "seeds": 2, "skills": 4, "max_skills": 4, "seed_steps": 100,
                                            "replay_size": 500})

@@ -8,13 +8,13 @@ import discodance
 
 ROOT = Path(discodance.__file__).parent
 # bottom to top; a module may import its own layer and those below
-LAYERS = ["core", "envs", "skills", "agents", "objectives", "methods", "config", "presets", "eval", "train",
-          "bench sweep cli"]
+LAYERS = ["core", "envs", "skills", "agents", "objectives", "methods", "config", "presets", "eval", "training",
+          "api bench sweep cli"]
 LEVEL = {name: i for i, layer in enumerate(LAYERS) for name in layer.split()}
 
 
 def layer_of(module: str) -> str:
-    """``discodance.train.engine`` -> ``train``."""
+    """``discodance.training.engine`` -> ``train``."""
     return module.split(".")[1]
 
 
@@ -56,7 +56,7 @@ def test_no_module_imports_from_a_layer_above_its_own():
 
 def test_the_check_sees_imports_inside_functions_and_relative_ones(tmp_path):
     source = tmp_path / "x.py"
-    source.write_text("import os\n\ndef f():\n    from discodance.train import trainer\n    from ..eval import plots\n"
+    source.write_text("import os\n\ndef f():\n    from discodance.training import trainer\n    from ..eval import plots\n"
                       "    from . import maze2d\n")
-    assert imports(source, "discodance.envs") == [("discodance.train", 4), ("discodance.eval", 5),
+    assert imports(source, "discodance.envs") == [("discodance.training", 4), ("discodance.eval", 5),
                                                   ("discodance.envs", 6)]

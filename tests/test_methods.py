@@ -47,7 +47,7 @@ def test_method_trains_evaluates_and_is_drawn(tmp_path, method, capsys):
     if method == "random":  # the floor: nothing learned, both protocols the same uniform rollouts
         from conftest import checkpoint_arrays
         from discodance.presets import resolve
-        from discodance.train.trainer import _INIT, Run, budgets, build_engine, make_env
+        from discodance.training.trainer import _INIT, Run, budgets, build_engine, make_env
         summary = json.loads((run / "eval.json").read_text())
         assert summary["protocols"]["sampled"] == summary["protocols"]["policy-mean"]
         arrays = checkpoint_arrays(run / "checkpoint.npz")

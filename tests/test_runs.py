@@ -65,7 +65,7 @@ def test_a_finished_run_is_extended_by_raising_its_budget_alone(copy, capsys):
 def test_a_run_that_ends_in_its_warm_up_still_ends_with_a_checkpoint(tmp_path, capsys):
     """A budget under the seed steps ends before the first chunk: that run once had no
     checkpoint, and `--resume --steps MORE` could not extend it."""
-    from discodance.train.trainer import Trainer
+    from discodance.training.trainer import Trainer
 
     run = tmp_path / "run"
     assert main(["train", "--env", "maze/bottleneck", "--seeds", "2", "--steps", "100", "--out", str(run),
@@ -80,7 +80,7 @@ def test_a_run_that_ends_in_its_warm_up_still_ends_with_a_checkpoint(tmp_path, c
 
 @pytest.mark.slow
 def test_figures_come_from_the_stored_rollouts_once_the_checkpoint_is_gone(copy, capsys):
-    from discodance.train.trainer import evaluate, load_state, open_run
+    from discodance.training.trainer import evaluate, load_state, open_run
 
     opened = open_run(copy)
     state, meta = load_state(opened)
@@ -118,7 +118,7 @@ def test_corrupt_checkpoint(copy, capsys):
 
 @pytest.mark.slow
 def test_checkpoints_of_earlier_layouts_still_load(copy, capsys):
-    from discodance.train import checkpoint as ckpt
+    from discodance.training import checkpoint as ckpt
 
     with np.load(copy / "checkpoint.npz") as data:
         arrays = dict(data)
@@ -143,7 +143,7 @@ def test_checkpoints_of_earlier_layouts_still_load(copy, capsys):
 def test_nan_in_training_stops_with_the_checkpoint_kept(tmp_path):
     from discodance.core.errors import TrainingDiverged
     from discodance.presets import resolve
-    from discodance.train.trainer import Trainer
+    from discodance.training.trainer import Trainer
 
     cfg = resolve("maze/bottleneck", "disco-dance", {**SETTINGS, "seeds": 2, "steps": STEPS})
     trainer = Trainer.start(cfg, tmp_path / "run")

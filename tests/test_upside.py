@@ -85,8 +85,8 @@ def test_upside_engine_grows_prunes_and_freezes():
     from test_methods import SKILLS
 
     from discodance.presets import resolve
-    from discodance.train.engine import make_engine
-    from discodance.train.trainer import make_env
+    from discodance.training.engine import make_engine
+    from discodance.training.trainer import make_env
 
     # the upside smoke run's settings (test_methods.py), whose compiled programs it shares
     cfg = resolve("maze/w", "upside", {**RUN, **SKILLS["upside"]})

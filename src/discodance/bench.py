@@ -18,8 +18,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from discodance.presets import resolve
-from discodance.train.engine import Engine
-from discodance.train.trainer import build_engine, make_env
+from discodance.training.engine import Engine
+from discodance.training.trainer import build_engine, make_env
 
 
 def matmul_gflops(n: int = 1024, seconds: float = 1.0) -> float:

@@ -58,9 +58,8 @@ def _spans(cpus: list[int]) -> str:
 
 
 def cmd_train(args) -> int:
+    from discodance import api
     from discodance.config import apply_overrides, defaults, field_docs
-    from discodance.presets import resolve
-    from discodance.train.trainer import Trainer, read_config
 
     if args.list_settings:
         values = defaults()
@@ -74,28 +73,26 @@ def cmd_train(args) -> int:
         return 0
     if args.resume:
         _check_resume_flags(args)
-        if read_config(args.resume).task:  # a finetuning run (discodance finetune)
-            from discodance.train.finetune import FinetuneTrainer
-            trainer = FinetuneTrainer.resume(args.resume, steps=args.steps)
-            print(f"resuming {args.resume} at env step {int(trainer.env_steps.min()):,}", file=sys.stderr)
+        trainer = api.reopen(args.resume, steps=args.steps)
+        _print_resumed(trainer, args.resume)
+        if trainer.cfg.task:  # a finetuning run (discodance finetune)
             _print_finetune(trainer.train(progress=not args.no_progress))
             return 0
-        trainer = Trainer.resume(args.resume, steps=args.steps)
-        _print_resumed(trainer, args.resume)
     else:
         overrides = apply_overrides({}, args.set or [])
-        for flag, key in (("seeds", "seeds"), ("steps", "steps"), ("checkpoint_every", "checkpoint_every")):
+        for flag, key in (("steps", "steps"), ("checkpoint_every", "checkpoint_every")):
             if getattr(args, flag) is not None:
                 overrides[key] = getattr(args, flag)
-        cfg = resolve(args.env or _TRAIN_DEFAULTS["env"], args.method or _TRAIN_DEFAULTS["method"], overrides)
-        out = args.out or Path("runs") / f"{cfg.env.replace('/', '-')}-{cfg.method}-{time.strftime('%Y%m%d-%H%M%S')}"
-        if _never_checkpointed(out, cfg):  # the same run, stopped before its first checkpoint: start it again
-            trainer = Trainer.resume(out)
-            _print_resumed(trainer, out)
-            return _train_and_report(trainer, args)
-        trainer = Trainer.start(cfg, out)
-        print(f"run directory: {trainer.run.dir}  ({cfg.method} on {cfg.env}, {cfg.seeds} seed(s), "
-              f"{cfg.steps:,} env steps each)", file=sys.stderr)
+        seeds = overrides.pop("seeds", None) if args.seeds is None else args.seeds
+        trainer = api.start(args.env or _TRAIN_DEFAULTS["env"], args.method or _TRAIN_DEFAULTS["method"],
+                            out=args.out, seeds=1 if seeds is None else seeds, seed=overrides.pop("seed", 0),
+                            **overrides)
+        if trainer.restarted:  # the same run, stopped before its first checkpoint: started again
+            _print_resumed(trainer, trainer.run.dir)
+        else:
+            cfg = trainer.cfg
+            print(f"run directory: {trainer.run.dir}  ({cfg.method} on {cfg.env}, {cfg.seeds} seed(s), "
+                  f"{cfg.steps:,} env steps each)", file=sys.stderr)
     return _train_and_report(trainer, args)
 
 
@@ -104,13 +101,17 @@ def _train_and_report(trainer, args) -> int:
         print("this run already reached its budget", file=sys.stderr)
     summary = trainer.train(progress=not args.no_progress)
     _print_summary(summary)
-    from discodance.train.trainer import load_rollouts, write_figures
+    from discodance.training.trainer import load_rollouts, write_figures
     figures = write_figures(trainer.run, load_rollouts(trainer.run), trainer.run.dir)
     print(f"wrote {trainer.run.dir / EVAL}, " + ", ".join(str(f) for f in figures))
     return 0
 
 
 def _print_resumed(trainer, run_dir) -> None:
+    if trainer.provenance_changed:
+        print(f"note: {run_dir} last ran with other software or hardware ({'; '.join(trainer.provenance_changed)}): "
+              f"it goes on, but rounds differently from a run never interrupted (docs/runs.md, \"Resume\")",
+              file=sys.stderr)
     if trainer.restarted:
         print(f"{run_dir} has no checkpoint (it stopped before its first): starting it again from env step 0 with "
               f"its config.json", file=sys.stderr)
@@ -118,26 +119,9 @@ def _print_resumed(trainer, run_dir) -> None:
         print(f"resuming {run_dir} at env step {int(trainer.env_steps.min()):,}", file=sys.stderr)
 
 
-def _never_checkpointed(out: Path, cfg) -> bool:
-    """Whether ``out`` holds this very run (its config) stopped before its first checkpoint, so
-    that --out starts it again; a run of other settings there is refused, naming them."""
-    from discodance.train import checkpoint as ckpt
-    from discodance.train.trainer import read_config
-
-    if not (Path(out) / CONFIG).exists() or ckpt.find(Path(out)) is not None or (Path(out) / EVAL).exists():
-        return False
-    have = read_config(out)
-    differ = [f"{k}={v!r} (it has {have.to_flat().get(k)!r})" for k, v in cfg.to_flat().items()
-              if k != "maze_sha256" and have.to_flat().get(k) != v]
-    if differ:
-        raise ConfigError(f"{out} holds another run that stopped before its first checkpoint ({', '.join(differ[:4])}"
-                          f"); start it again with `discodance train --resume {out}`, or choose another --out")
-    return True
-
-
 def cmd_finetune(args) -> int:
     from discodance.config import apply_overrides
-    from discodance.train import finetune
+    from discodance.training import finetune
 
     overrides = apply_overrides({}, args.set or [])
     if args.steps is not None and args.steps < 1:
@@ -172,7 +156,7 @@ def _check_resume_flags(args) -> None:
     than the run's is refused (only --steps may raise the budget); one that repeats it is fine."""
     from discodance.config import apply_overrides
     from discodance.presets import split_method
-    from discodance.train.trainer import read_config
+    from discodance.training.trainer import read_config
 
     if args.out is not None:
         raise ConfigError("--out cannot be given with --resume: the run stays in its directory")
@@ -211,7 +195,7 @@ def _print_summary(summary: dict) -> None:
 
 
 def cmd_eval(args) -> int:
-    from discodance.train.trainer import build_engine, evaluate, load_state, open_run, write_eval
+    from discodance.training.trainer import build_engine, evaluate, load_state, open_run, write_eval
 
     if args.run_dir.exists() and not args.run_dir.is_dir():
         raise DiscoDanceError(f"{args.run_dir} is a file, not a run directory")
@@ -248,7 +232,7 @@ def _check_out_folder(out) -> None:
 
 def cmd_plot(args) -> int:
     from discodance.eval import plots
-    from discodance.train.trainer import load_rollouts, open_run, write_figures
+    from discodance.training.trainer import load_rollouts, open_run, write_figures
 
     _check_out_folder(args.out)
     for d in args.run_dirs:
@@ -285,7 +269,7 @@ def cmd_plot(args) -> int:
 
 def _refuse_finetuning(run_dir: Path, command: str) -> None:
     """A finetuning run has returns, not coverage: point ``eval`` and ``plot`` to what it has."""
-    from discodance.train.trainer import read_config
+    from discodance.training.trainer import read_config
     if (Path(run_dir) / CONFIG).exists() and read_config(run_dir).task:
         raise DiscoDanceError(f"{run_dir} is a finetuning run: its evaluations are in its returns.csv and eval.json "
                               f"(`discodance train --resume {run_dir}` continues it); `discodance {command}` is for "
@@ -410,7 +394,7 @@ def _skills_panel(run_dir: Path):
     been evaluated; CheckpointError if it has neither rollouts nor a checkpoint to draw from."""
     from discodance.eval.paper import NAMES
     from discodance.presets import describe_settings, settings_changed
-    from discodance.train.trainer import load_rollouts, open_run
+    from discodance.training.trainer import load_rollouts, open_run
 
     if not (run_dir / EVAL).exists():
         return None

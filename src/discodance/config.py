@@ -197,11 +197,16 @@ class Config:
         return flatten(self.to_dict())
 
     def to_json(self) -> str:
-        return json.dumps(self.to_dict(), indent=2)
+        """config.json: its format version, then the settings."""
+        return json.dumps({"format": CONFIG_FORMAT, **self.to_dict()}, indent=2)
 
     @classmethod
     def from_dict(cls, values: dict) -> "Config":
         """A configuration from config.json (of this version or an earlier one)."""
+        found = values.get("format", 1)
+        if not isinstance(found, int) or found > CONFIG_FORMAT:
+            raise ConfigError(f"format {found!r} is not one this version of discodance reads (it reads "
+                              f"{CONFIG_FORMAT} and earlier): upgrade discodance")
         return build(migrate(values)).validated()
 
     def validated(self) -> "Config":
@@ -211,6 +216,8 @@ class Config:
 
 
 FIELDS = {f.name: f for f in dataclasses.fields(Config) if f.name != "own"}
+# config.json's format: 2 writes its version ("format"), 1 (no "format") did not.
+CONFIG_FORMAT = 2
 CHOICES = {"method": methods.METHODS, "priority": PRIORITIES, "density": DENSITIES,
            "new_skill_init": ("guide", "scratch"), "growth_compare": COMPARISONS,
            "convergence_test": CONVERGENCE_TESTS, "growth_count": GROWTH_COUNTS,
@@ -255,6 +262,7 @@ def migrate(values: dict) -> dict:
     (``disdain.members``); those of other methods than the run's, which that version wrote for
     every run, are dropped; settings it lacks take the value it ran with (``BEFORE_ADDED``)."""
     values = flatten(values)
+    values.pop("format", None)  # (config.json's version, not a setting)
     method = values.get("method", Config.method)
     out = {key: value for key, value in BEFORE_ADDED.items() if "." not in key or key.startswith(method + ".")}
     for key, value in values.items():
@@ -397,7 +405,7 @@ def apply_overrides(values: dict, pairs: list[str]) -> dict:
 
 
 # The largest value each size may take, and why: checked where a setting is parsed, before any
-# program is built (the memory check, train/memory.py, then bounds what the sizes hold together).
+# program is built (the memory check, training/memory.py, then bounds what the sizes hold together).
 # Env-step counters are 32-bit integers of the compiled state: a budget must leave room for the
 # chunk and guide search that may overshoot it.
 MAX_STEPS = 2_000_000_000

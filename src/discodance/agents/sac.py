@@ -1,7 +1,7 @@
 """Soft actor-critic for skill-conditioned policies: the core every method shares.
 
 One call of ``update`` is one gradient step of the critic and the actor on a batch whose
-reward the caller supplies (``train/update.py`` composes it, paper Eq. 4):
+reward the caller supplies (``training/update.py`` composes it, paper Eq. 4):
 
 1. the actor at s, kept with its backward pass for step 3; ``reward_fn`` gets this policy
    (DISCO-DANCE's guide term compares it with the guide's) and returns each transition's reward

@@ -22,6 +22,7 @@ from discodance.core.errors import RunFileError, RunLocked
 
 CONFIG = "config.json"            # the resolved configuration
 MAZE = "maze.txt"                 # a drawn maze's map, copied in when the run starts: the run's own
+PROVENANCE = "provenance.json"    # the versions, machine and command that made the run and each resume
 EVAL = "eval.json"                # the final evaluation: the run's result (a sweep's "done" marker)
 ROLLOUTS = "rollouts.npz"         # the rollouts behind eval.json, for figures
 CHECKPOINT = "checkpoint.npz"     # the whole training state

@@ -68,18 +68,18 @@ class Method:
         raise NotImplementedError
 
     def make_loop(self, pieces):
-        """The method's own episodes, growth and evaluation (``train/engine.py: SkillSetLoop``'s
+        """The method's own episodes, growth and evaluation (``training/engine.py: SkillSetLoop``'s
         hooks); None: the skill set's loop."""
         return None
 
     def make_task_loop(self, pieces):
-        """The method's own finetuning loop (``train/engine.py: TaskLoop``'s hooks); None: the
+        """The method's own finetuning loop (``training/engine.py: TaskLoop``'s hooks); None: the
         task loop of one skill of one policy."""
         return None
 
     def finetune_start(self, state, pretrained):
         """The finetuning state (seed axis first) given what it needs of the pretrained state
-        beyond the networks ``train/finetune.py`` transplants (UPSIDE: its tree)."""
+        beyond the networks ``training/finetune.py`` transplants (UPSIDE: its tree)."""
         return state
 
     def finetune_skill(self, state, chosen):

@@ -3,7 +3,7 @@
 Its parts are settings of the run config (``guide``, ``grow`` and the guidance settings,
 docs/algorithms/disco-dance.md): the guide term is an exploration term
 (``objectives/guide.py``), growth and the guide search run in the skill set's loop
-(``train/engine.py: SkillSetLoop``), so the same parts guide any objective with an accuracy.
+(``training/engine.py: SkillSetLoop``), so the same parts guide any objective with an accuracy.
 """
 
 from discodance.methods.base import Method, guided_skill_set

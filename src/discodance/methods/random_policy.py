@@ -16,7 +16,7 @@ from discodance.objectives.diayn import Diayn
 
 
 class RandomActionsLoop:
-    """The skill set's loop (``train/engine.py: SkillSetLoop``) with nothing to learn: an episode
+    """The skill set's loop (``training/engine.py: SkillSetLoop``) with nothing to learn: an episode
     spends what is left of the budget, an evaluation acts uniformly at random."""
 
     def __init__(self, pieces):

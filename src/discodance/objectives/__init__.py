@@ -5,5 +5,5 @@ An objective (``base.Objective``) owns its networks and optimiser state, takes o
 step on a replay batch and returns both terms of its reward (``base.Reward``): DIAYN, LSD and
 UPSIDE have no r_explore; DISDAIN's is the ensemble disagreement, SMM's the density term,
 APS's the particle entropy. DISCO-DANCE's guide term (``guide.GuideBonus``) is one more
-r_explore, computed from the policy. ``train/update.py`` adds them up, in one place.
+r_explore, computed from the policy. ``training/update.py`` adds them up, in one place.
 """

@@ -24,15 +24,15 @@ import numpy as np
 
 from discodance import envs, methods
 from discodance.config import Config
-from discodance.core import rundir
+from discodance.core import provenance, rundir
 from discodance.core.errors import CheckpointError, ConfigError, RunFileError, RunInterrupted, TrainingDiverged
 from discodance.core.rundir import os_error
 from discodance.core.rundir import CONFIG, EVAL, ROLLOUTS
 from discodance.eval.coverage import BINS, coverage_counts, observed_extent
-from discodance.train import checkpoint as ckpt
-from discodance.train import memory
-from discodance.train.engine import Engine, make_engine
-from discodance.train.logger import RunLog
+from discodance.training import checkpoint as ckpt
+from discodance.training import memory
+from discodance.training.engine import Engine, make_engine
+from discodance.training.logger import RunLog
 
 # fold_in tags that separate the random streams of a seed
 _INIT, _GROW, _EVAL = 0, 1, 2
@@ -109,13 +109,17 @@ def read_config(run_dir: Path) -> Config:
         raise CheckpointError(f"{path} cannot be read by this version of discodance: {err}") from None
 
 
-def open_run(run_dir: str | Path, lock: bool = False, checkpoint: bool = False) -> Run:
+def open_run(run_dir: str | Path, lock: bool = False, checkpoint: bool = False, env=None) -> Run:
     """Open an existing run directory (for resume, eval and plot); ``lock``: for writing;
     ``checkpoint``: its checkpoint, if any, checked against its config before anything is
-    built. The run's files are data: its config names no code that opening it would import."""
+    built; ``env``: the environment object the run trained on (by default made from its name).
+    The run's files are data: its config names no code that opening it would import."""
     run_dir = Path(run_dir)
     cfg = read_config(run_dir)
-    env = make_env(cfg, run_dir, trusted=False)
+    if env is None:
+        env = make_env(cfg, run_dir, trusted=False)
+    elif env.name != cfg.env:
+        raise ConfigError(f"{run_dir} trained on {cfg.env}, and the environment given is {env.name}")
     path = ckpt.find(run_dir) if checkpoint else None
     if path is not None:
         check_writer(path, ckpt.read_meta(path), cfg)
@@ -124,23 +128,28 @@ def open_run(run_dir: str | Path, lock: bool = False, checkpoint: bool = False) 
     return Run(dir=run_dir, cfg=cfg, env=env, engine=engine, lock=held)
 
 
-def new_run(cfg: Config, run_dir: str | Path) -> Run:
+def new_run(cfg: Config, run_dir: str | Path, again: bool = False, env=None) -> Run:
     """Create a run directory, lock it and write its resolved config (a drawn maze: its copy,
-    the run's own from then on)."""
+    the run's own from then on). ``again``: the directory may hold a run that stopped before its
+    first checkpoint, which this one replaces. ``env``: an environment object to train on
+    (by default made from the config's name)."""
     run_dir = Path(run_dir)
     if run_dir.exists() and not run_dir.is_dir():
         raise ConfigError(f"--out {run_dir} is a file; give a folder for the run (it is created if missing)")
-    if (run_dir / CONFIG).exists():
+    if again and (ckpt.find(run_dir) is not None or (run_dir / EVAL).exists()):
+        again = False  # (it has saved work: not to be replaced)
+    if (run_dir / CONFIG).exists() and not again:
         raise ConfigError(f"{run_dir} already holds a run; continue it with `discodance train --resume {run_dir}` "
                           f"or choose another --out")
-    env = make_env(cfg)  # fail on a bad env or setting before creating anything
+    given = env is not None
+    env = env if given else make_env(cfg)  # fail on a bad env or setting before creating anything
     engine = build_engine(cfg, env)
     rundir.writable(run_dir)
-    source = envs.drawn_maze(cfg.env)
+    source = None if given else envs.drawn_maze(cfg.env)
     run_dir.mkdir(parents=True, exist_ok=True)
     held = rundir.RunLock(run_dir).acquire()
     try:
-        if (run_dir / CONFIG).exists():  # another process made it in the meantime
+        if (run_dir / CONFIG).exists() and not again:  # another process made it in the meantime
             raise ConfigError(f"{run_dir} already holds a run; continue it with `discodance train --resume "
                               f"{run_dir}`")
         if source is not None:  # the run's own copy of its map, which a later edit of the source cannot change
@@ -150,10 +159,29 @@ def new_run(cfg: Config, run_dir: str | Path) -> Run:
             env = make_env(cfg, run_dir)
             engine = build_engine(cfg, env)
         rundir.write_text(run_dir / CONFIG, cfg.to_json() + "\n")
+        rundir.write_json(run_dir / rundir.PROVENANCE, {"created": provenance.current(), "resumed": []})
     except BaseException:
         held.release()
         raise
     return Run(dir=run_dir, cfg=cfg, env=env, engine=engine, lock=held)
+
+
+def record_resume(run: Run) -> list[str]:
+    """Add this process to the run's provenance.json; what changed since the run last ran (its
+    versions, machine), empty where nothing did or the run predates the file."""
+    path = run.dir / rundir.PROVENANCE
+    now = provenance.current()
+    try:
+        record = rundir.read_json(path) if path.exists() else None
+    except RunFileError:
+        record = None  # (a damaged record is replaced: it holds no result)
+    if not isinstance(record, dict) or not isinstance(record.get("created"), dict):
+        rundir.write_json(path, {"created": None, "resumed": [now]})
+        return []
+    resumed = record.get("resumed") if isinstance(record.get("resumed"), list) else []
+    last = resumed[-1] if resumed and isinstance(resumed[-1], dict) else record["created"]
+    rundir.write_json(path, {**record, "resumed": resumed + [now]})
+    return provenance.changes(last, now)
 
 
 # The checkpoint format: 2 records what wrote it (``writer``); 1 (no ``format`` in its metadata) did not.
@@ -251,10 +279,12 @@ class Trainer:
         self._stop_requested = False
         self._last_eval = (None, None)  # (chunk, result) of the last evaluation
         self.restarted = False  # a resume that found no checkpoint and began again at step 0
+        self.provenance_changed: list[str] = []  # a resume's versions or machine that differ from the last
 
     @classmethod
-    def start(cls, cfg: Config, run_dir) -> "Trainer":
-        run = new_run(cfg, run_dir)
+    def start(cls, cfg: Config, run_dir, env=None) -> "Trainer":
+        """A new run of ``cfg`` in ``run_dir`` (``env``: an environment object to train on)."""
+        run = new_run(cfg, run_dir, env=env)
         try:
             return cls._from_step_zero(run)
         except BaseException:
@@ -277,11 +307,11 @@ class Trainer:
         return trainer
 
     @classmethod
-    def resume(cls, run_dir, steps: int | None = None) -> "Trainer":
+    def resume(cls, run_dir, steps: int | None = None, env=None) -> "Trainer":
         """Continue a run from its last checkpoint; ``steps`` raises its budget. A run stopped
         before its first checkpoint starts again from step 0 (``restarted``). Every check and
         load comes before the first write, so a command that fails changes nothing."""
-        run = open_run(run_dir, lock=True, checkpoint=True)
+        run = open_run(run_dir, lock=True, checkpoint=True, env=env)
         try:
             if steps is not None and steps < run.cfg.steps:
                 raise ConfigError(f"--steps {steps:,} is below the run's budget of {run.cfg.steps:,}; a budget "
@@ -296,13 +326,21 @@ class Trainer:
             if raised is not run.cfg:
                 run.cfg = raised  # the engine stays: the budget is data of the state
                 rundir.write_text(run.dir / CONFIG, run.cfg.to_json() + "\n")
+            if state is None and run.cfg.task:  # its start (the pretrained networks, the skill chosen) was lost
+                how = f"--from {run.cfg.init_from}" if run.cfg.init_from else "--from RUN --scratch"
+                raise CheckpointError(f"{run.dir} is a finetuning run that stopped before its first checkpoint; start "
+                                      f"it again: `discodance finetune {how} --task {run.cfg.task} --out {run.dir}`")
+            changed = record_resume(run)
             if state is None:
-                return cls._from_step_zero(run, restart=True)
+                trainer = cls._from_step_zero(run, restart=True)
+                trainer.provenance_changed = changed
+                return trainer
             state = state._replace(budget=budgets(run.cfg))
         except BaseException:
             run.close()
             raise
         trainer = cls(run, state, meta)
+        trainer.provenance_changed = changed
         trainer.log = RunLog(run.dir, run.seeds, resume_after_chunk=meta["chunk"], resume_steps=meta["env_steps"])
         return trainer
 

@@ -3,7 +3,7 @@
 ``make_engine(cfg, env)`` returns pure functions (``Engine``), each jit-compiled and vmapped
 over the seeds. A *chunk* is ``lax.scan`` over episodes; an episode is ``lax.scan`` over its
 steps, each step acting, stepping the environment, writing the replay and (every
-``update_every`` steps) running one update (``train/update.py``). Between chunks the host
+``update_every`` steps) running one update (``training/update.py``). Between chunks the host
 checks the growth rule and, where it holds, calls ``grow``: a guide search in a separate
 environment instance, the frozen guide copy and new skills initialised from the guide. The
 skill set has a fixed capacity, so nothing recompiles as it grows.
@@ -33,8 +33,8 @@ from discodance.objectives import guide as gd
 from discodance.objectives.task import TaskReward
 from discodance.skills import skillset as sk
 from discodance.skills.guide_selection import select_guide
-from discodance.train import replay as rb
-from discodance.train.update import update
+from discodance.training import replay as rb
+from discodance.training.update import update
 
 
 class TrainState(NamedTuple):

@@ -1,6 +1,6 @@
 """Downstream finetuning (docs/finetuning.md): a pretrained run's skill put to work on a task.
 
-A finetuning run is a training run (``train/trainer.py``) whose config names a ``task`` and the
+A finetuning run is a training run (``training/trainer.py``) whose config names a ``task`` and the
 pretrained run it starts from (``init_from``; empty: SCRATCH). It is made by ``start``:
 
 1. the pretrained run's checkpoint is read and checked (method, environment, network shapes);
@@ -35,9 +35,9 @@ from discodance.config import Config
 from discodance.core import rundir
 from discodance.core.errors import ConfigError
 from discodance.core.rundir import EVAL, RETURNS, SELECTION
-from discodance.train.trainer import (_EVAL, _INIT, Run, Trainer, actions_of, budgets, load_state, make_env,
+from discodance.training.trainer import (_EVAL, _INIT, Run, Trainer, actions_of, budgets, load_state, make_env,
                                       new_run, open_run, seed_keys)
-from discodance.train.logger import RunLog
+from discodance.training.logger import RunLog
 
 # A pretrained snapshot is a run directory: config.json (method, environment, settings) and
 # checkpoint.npz (the training state's arrays, named by their path in it, docs/runs.md).
@@ -112,7 +112,7 @@ def start(from_dir, task: str, out, steps: int | None = None, scratch: bool = Fa
     check_snapshot(pretrained, cfg, make_env(cfg))
     if not scratch:
         pre_state, _ = load_state(pretrained)  # (refuses a run without checkpoint, before anything is made)
-    run = new_run(cfg, out)
+    run = new_run(cfg, out, again=True)  # (a finetuning stopped before its first checkpoint starts again)
     try:
         state = run.engine.init(run.keys(_INIT), budgets(cfg))
         selection = {"snapshot_format": SNAPSHOT_FORMAT, "task": task, "init_from": cfg.init_from,
@@ -144,7 +144,7 @@ def start(from_dir, task: str, out, steps: int | None = None, scratch: bool = Fa
         raise
     trainer = FinetuneTrainer(run, state, {"chunk": 0, "next_eval": cfg.eval_every,
                                            "next_checkpoint": cfg.checkpoint_every})
-    trainer.log = RunLog(run.dir, run.seeds)
+    trainer.log = RunLog(run.dir, run.seeds, resume_after_chunk=0)  # (rows of a start that never checkpointed go)
     return trainer
 
 

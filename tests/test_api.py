@@ -1,0 +1,143 @@
+"""discodance from Python (api.py): the README's example as written, loading and acting,
+Gymnasium environments as objects, and what a run records of what made it (provenance.json)."""
+
+import json
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import discodance
+from conftest import RUN
+from discodance.cli import main
+from discodance.core import rundir
+from discodance.core.errors import ConfigError
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def readme_python() -> str:
+    """The README's first Python block (the one after 'From Python')."""
+    text = README.read_text().partition("## From Python")[2]
+    return re.search(r"```python\n(.*?)```", text, re.S).group(1)
+
+
+@pytest.mark.slow
+def test_the_readmes_example_trains_loads_and_acts_as_written(tmp_path, monkeypatch, capsys):
+    code = readme_python()
+    assert len([line for line in code.splitlines() if line.strip()]) < 10
+    monkeypatch.chdir(tmp_path)
+    namespace = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    run, skills, episode, action = (namespace[k] for k in ("run", "skills", "episode", "action"))
+    assert run.dir == Path("runs/example") and (tmp_path / "runs/example/eval.json").exists()
+    assert skills.method == "disco-dance" and skills.skills == list(range(len(skills.skills)))
+    assert episode["positions"].shape[:2] == (2, skills.env.episode_length + 1)
+    assert action.shape == (2,) and np.all(np.abs(action) <= skills.env.action_range)
+    assert "sampled" in capsys.readouterr().out
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("api") / "run"
+    settings = {k: v for k, v in RUN.items() if k not in ("eval_every", "checkpoint_every")}
+    return discodance.train("maze/y", "diayn", steps=1000, seeds=2, out=out, skills=4, max_skills=4, **settings)
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("api-run")
+def test_load_acts_as_the_evaluation_does(small_run):
+    skills = discodance.load(small_run)
+    assert skills.seed == 0 and skills.skills == [0, 1, 2, 3] and skills.config.hidden_dim == 32
+    obs = np.array([2.0, -2.0], np.float32)
+    mean = skills.act(obs, skill=1)
+    assert np.array_equal(mean, skills.act(obs, skill=1))  # the policy mean: no randomness
+    assert not np.array_equal(skills.act(obs, 1, deterministic=False, key=0), skills.act(obs, 1, False, key=1))
+    batch = skills.act(np.stack([obs, obs]), skill=[1, 2])
+    assert batch.shape == (2, 2) and np.allclose(batch[0], mean)
+    assert not np.allclose(discodance.load(small_run, seed=1).act(obs, 1), mean)  # another seed's policy
+    with pytest.raises(ConfigError, match="not one of this run's"):
+        skills.act(obs, skill=7)
+    episode = skills.rollout(skill=2, episodes=3)
+    assert episode["positions"].shape == (3, 31, 2) and np.allclose(episode["returns"], 0)
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("api-run")
+def test_evaluate_repeats_the_runs_own_evaluation(small_run):
+    result = discodance.evaluate(small_run)
+    summary = json.loads((small_run.dir / "eval.json").read_text())
+    assert result["protocols"]["sampled"]["coverage"] == pytest.approx(summary["protocols"]["sampled"]["coverage"])
+    assert result["reachable"] == summary["reachable_buckets"] == 68
+
+
+@pytest.mark.slow
+def test_a_gymnasium_environment_object_trains_and_skills_act_in_it(tmp_path):
+    gymnasium = pytest.importorskip("gymnasium")
+    sys.path.insert(0, str(README.parent / "examples" / "gymnasium"))
+    try:
+        import own_env  # noqa: F401  (registers PointWall-v0)
+    finally:
+        sys.path.pop(0)
+    settings = {k: v for k, v in RUN.items() if k not in ("eval_every", "checkpoint_every")}
+    run = discodance.train(gymnasium.make("PointWall-v0"), "diayn", steps=600, out=tmp_path / "run", position="0,1",
+                           coverage_range="-1,1,-1,1", skills=3, max_skills=3, **settings)
+    assert run.config.env == "gym/PointWall-v0" and 0 < run.summary["mean"] <= 100
+    skills = run.skills()
+    episode = skills.rollout(skill=1, env=gymnasium.make("PointWall-v0"), steps=12)
+    assert episode["observations"][0].shape == (13, 2) and len(episode["rewards"][0]) == 12
+    assert np.all(np.abs(episode["observations"][0]) <= 1.0)
+
+
+# ---------------------------------------------------------------------------------- provenance
+@pytest.mark.slow
+@pytest.mark.xdist_group("trained-run")
+def test_a_run_names_its_versions_machine_and_command_and_a_changed_resume_says_so(copy, capsys):
+    record = json.loads((copy / rundir.PROVENANCE).read_text())
+    made = record["created"]
+    assert made["versions"]["jax"] == __import__("jax").__version__ and made["versions"]["discodance"]
+    assert made["backend"] == "cpu" and made["cores"] >= 1 and made["cpu"] and made["command"]
+    assert json.loads((copy / rundir.CONFIG).read_text())["format"] == 2
+    made["versions"]["jax"] = "0.0.1"  # as if it had been made with another JAX
+    made["cores"] = 512
+    (copy / rundir.PROVENANCE).write_text(json.dumps(record))
+    assert main(["train", "--resume", str(copy), "--steps", "3500", "--no-progress"]) == 0
+    notes = [line for line in capsys.readouterr().err.splitlines() if "last ran with other software" in line]
+    assert len(notes) == 1 and "jax 0.0.1 -> " in notes[0] and "cores: 512 -> " in notes[0]
+    resumed = json.loads((copy / rundir.PROVENANCE).read_text())["resumed"]
+    assert len(resumed) == 1 and resumed[0]["versions"]["jax"] != "0.0.1"
+    # resumed again on the same machine: nothing to say
+    assert main(["train", "--resume", str(copy), "--steps", "4000", "--no-progress"]) == 0
+    assert "last ran with other software" not in capsys.readouterr().err
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("trained-run")
+def test_an_old_run_directory_still_loads_and_resumes(copy, capsys):
+    """A run made before config.json had a format, before provenance.json and before checkpoints
+    recorded their writer: it loads, evaluates and resumes."""
+    config = json.loads((copy / rundir.CONFIG).read_text())
+    del config["format"]
+    (copy / rundir.CONFIG).write_text(json.dumps(config))
+    (copy / rundir.PROVENANCE).unlink()
+    path = copy / rundir.CHECKPOINT
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    meta = json.loads(bytes(arrays["__meta__"]).decode())
+    del meta["writer"]
+    arrays["__meta__"] = np.frombuffer(json.dumps(meta).encode(), np.uint8)
+    np.savez(path, **arrays)
+    assert discodance.load(copy).skills
+    assert main(["train", "--resume", str(copy), "--steps", "3500", "--no-progress"]) == 0
+    assert json.loads((copy / rundir.PROVENANCE).read_text())["created"] is None
+
+
+def test_a_config_of_a_newer_format_is_refused(tmp_path, capsys):
+    from discodance.presets import resolve
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / rundir.CONFIG).write_text(json.dumps({**json.loads(resolve("maze/y", "diayn").to_json()), "format": 9}))
+    assert main(["eval", str(run)]) == 2
+    assert "format 9 is not one this version of discodance reads" in capsys.readouterr().err
