@@ -59,12 +59,21 @@ def _spans(cpus: list[int]) -> str:
 
 def cmd_train(args) -> int:
     from discodance import api
-    from discodance.config import apply_overrides, defaults, field_docs
+    from discodance.config import apply_overrides, field_docs
 
-    if args.list_settings:
-        values = defaults()
-        for name, doc in field_docs().items():
-            print(f"{name} = {values[name]!r}\n    {doc}")
+    if args.list_settings or args.print_config:
+        from discodance.presets import resolve, sources
+        overrides = apply_overrides({}, args.set or [])
+        env, method = args.env or _TRAIN_DEFAULTS["env"], args.method or _TRAIN_DEFAULTS["method"]
+        cfg = resolve(env, method, overrides)
+        if args.print_config:
+            print(cfg.to_json())
+            return 0
+        values, origin, docs = cfg.to_flat(), sources(env, method, overrides), field_docs()
+        print(f"the settings of {cfg.method}{'+' + cfg.variant if cfg.variant else ''} on {cfg.env}, and where each "
+              f"comes from (default, preset: the paper's for this method and environment, variant, set: --set)")
+        for name, value in values.items():
+            print(f"{name} = {value!r}  [{origin[name]}]\n    {docs.get(name, '')}")
         return 0
     if args.list_envs:
         from discodance.envs import known_envs
@@ -93,7 +102,34 @@ def cmd_train(args) -> int:
             cfg = trainer.cfg
             print(f"run directory: {trainer.run.dir}  ({cfg.method} on {cfg.env}, {cfg.seeds} seed(s), "
                   f"{cfg.steps:,} env steps each)", file=sys.stderr)
+        note = long_run_note(trainer.cfg)
+        if note:
+            print(note, file=sys.stderr)
     return _train_and_report(trainer, args)
+
+
+# The update's FLOPs at width 1,024 and batch 512 (the Ant preset's, docs/performance.md), what one
+# CPU core of the development machine sustains on it, and the rest of an env step there (acting,
+# stepping, the replay): a run's time on a CPU, roughly (the machine's speed varies 3x by day).
+_UPDATE_FLOPS, _CPU_FLOPS, _STEP_SECONDS = 22.4e9, 100e9, 0.4e-3
+
+
+def long_run_note(cfg) -> str | None:
+    """A line for a run that will take an hour or more on this machine's CPU, naming the way out;
+    None on a GPU or for a shorter run. The estimate scales the update's measured FLOPs by width and batch."""
+    import jax
+    if jax.default_backend() != "cpu":
+        return None
+    per_update = _UPDATE_FLOPS * (cfg.batch_size / 512) * (cfg.hidden_dim / 1024) ** 2
+    hours = cfg.steps * cfg.seeds * (per_update / cfg.update_every / _CPU_FLOPS + _STEP_SECONDS) / 3600
+    if hours < 0.5:
+        return None
+    level = cfg.env.partition("/")[0]
+    way_out = (" The CPU preset of these environments is `+cpu` (docs/presets.md)." if level in ("ant", "dmc") and
+               cfg.hidden_dim > 128 else " A shorter run: --steps N.")
+    when = f"{hours:.1f} hours" if hours < 10 else f"{hours:,.0f} hours" if hours < 48 else f"{hours / 24:,.0f} days"
+    return (f"note: on this CPU this run will take roughly {when} ({cfg.steps:,} env steps x {cfg.seeds} seed(s), width "
+            f"{cfg.hidden_dim}, batch {cfg.batch_size}); Ctrl-C stops it at a checkpoint.{way_out}")
 
 
 def _train_and_report(trainer, args) -> int:
@@ -506,6 +542,8 @@ def build_parser() -> argparse.ArgumentParser:
     from discodance.methods import METHODS
     parser = _Parser(prog="discodance", description="Unsupervised skill discovery: DISCO-DANCE "
                      "and its baselines, on JAX.")
+    from discodance import __version__
+    parser.add_argument("--version", action="version", version=f"discodance {__version__}")
     parser.add_argument("--cpus", help="pin the process to these CPUs (e.g. 0 or 0-1); on small machines one "
                                        "process per core is fastest")
     parser.add_argument("--import", dest="imports", action="append", metavar="MODULE",
@@ -514,7 +552,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("train", help="train skills (the paper's preset for the method and environment)")
-    p.add_argument("--env", help=f"maze/empty|y|w|s|bottleneck or maze/<map file> (default {_TRAIN_DEFAULTS['env']})")
+    p.add_argument("--env", help=f"maze/empty|y|w|s|bottleneck, maze/<map file>, numpy-maze/<the same>, "
+                                 f"ant/empty|u|pi, dmc/<task> (cheetah_run, quadruped_walk, ...), gym/<Gymnasium id> "
+                                 f"(--list-envs; default {_TRAIN_DEFAULTS['env']})")
     p.add_argument("--method", help=f"{', '.join(METHODS[:-1])} or {METHODS[-1]}, optionally with a +variant, e.g. "
                                     f"disco-dance+no-random-walk (default {_TRAIN_DEFAULTS['method']})")
     p.add_argument("--seeds", type=int, help="seeds trained together in this process (default 1)")
@@ -525,7 +565,11 @@ def build_parser() -> argparse.ArgumentParser:
                                                               "(with --steps: raise its budget)")
     p.add_argument("--checkpoint-every", dest="checkpoint_every", type=int, help="env steps between checkpoints")
     p.add_argument("--no-progress", action="store_true", help="no progress display")
-    p.add_argument("--list-settings", action="store_true", help="list every setting with its default and meaning")
+    p.add_argument("--list-settings", action="store_true",
+                   help="list every setting this run would use (with --env, --method, --set), where its value comes "
+                        "from and what it means")
+    p.add_argument("--print-config", dest="print_config", action="store_true",
+                   help="print the config.json this run would write, and exit")
     p.add_argument("--list-envs", action="store_true", help="list every environment name")
     p.set_defaults(fn=cmd_train)
 
@@ -545,7 +589,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(fn=cmd_finetune)
 
     p = sub.add_parser("eval", help="coverage per seed, mean +- std, written to DIR/eval.json (or --out FOLDER)")
-    p.add_argument("run_dir", type=Path)
+    p.add_argument("run_dir", type=Path, help="the run directory")
     p.add_argument("--episodes", type=int, help="rollouts per skill (default: the run's eval_episodes)")
     p.add_argument("--deterministic", action="store_true", help="act with the policy mean")
     p.add_argument("--out", type=Path, metavar="FOLDER",
@@ -554,7 +598,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(fn=cmd_eval)
 
     p = sub.add_parser("plot", help="skills figure and coverage curve as PNG; several runs: one joint curve")
-    p.add_argument("run_dirs", type=Path, nargs="+", metavar="DIR")
+    p.add_argument("run_dirs", type=Path, nargs="+", metavar="DIR",
+                   help="run directories, a sweep's folder, or a folder of finetuning runs")
     p.add_argument("--out", type=Path, help="folder for the figures (default: the run directory); with several "
                                             "runs, where the joint coverage curve goes")
     p.set_defaults(fn=cmd_plot)
@@ -570,25 +615,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, help="env-step budget per seed (default: the paper's)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="a setting for every run")
     p.add_argument("--out", type=Path, required=True, help="the sweep directory")
-    p.add_argument("--backend", choices=("local", "ray"), default="local")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local processes, one per core (default), or tasks on a Ray cluster")
     p.add_argument("--address", help="Ray: address of an existing cluster (default: start a local one)")
     p.add_argument("--workers", type=int, help="runs at once (default: one per core)")
-    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--no-progress", action="store_true", help="no status line")
     p.set_defaults(fn=cmd_sweep)
 
     p = sub.add_parser("table", help="the paper's Table 1(a) and Table 2 from a sweep, next to its numbers")
-    p.add_argument("sweep_dir", type=Path)
+    p.add_argument("sweep_dir", type=Path, help="the folder whose runs (at any depth) the tables read")
     p.add_argument("--out", type=Path, help="folder for table1/2 .md and .tex (default: the sweep directory)")
     p.add_argument("--at", type=int, metavar="STEPS",
                    help="read every run (finished or not) at this budget from its coverage.csv")
     p.set_defaults(fn=cmd_table)
 
     p = sub.add_parser("bench", help="training throughput and its share of the machine's matmul rate")
-    p.add_argument("--env", default="maze/bottleneck")
-    p.add_argument("--method", default="disco-dance")
+    p.add_argument("--env", default="maze/bottleneck", help="the environment (default maze/bottleneck)")
+    p.add_argument("--method", default="disco-dance", help="the method, with a +variant (default disco-dance)")
     p.add_argument("--seeds", default="1,10", help="seed counts to measure, e.g. 1,10")
     p.add_argument("--chunks", type=int, default=2, help="timed chunks of check_every steps (per seed count)")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="any setting of the measured runs")
     p.set_defaults(fn=cmd_bench)
     return parser
 
@@ -614,6 +660,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("discodance: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # the reader went away (`discodance ... | head`): not an error of ours
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # (no second error at exit)
+        return 141
     except OSError as err:  # the file system's: a permission, a full disk (a training's own says what it saved)
         print(f"discodance: error: {os_error(err)}", file=sys.stderr)
         return 2

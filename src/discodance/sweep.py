@@ -28,6 +28,7 @@ from pathlib import Path
 
 from discodance.config import apply_overrides
 from discodance.core import rundir
+from discodance.core.extras import need
 from discodance.core.errors import EXIT_INTERRUPTED as INTERRUPTED, ConfigError, RunFileError
 from discodance.core.rundir import CHECKPOINT, CONFIG, EVAL, PREVIOUS, SWEEP as SWEEP_FILE
 from discodance.envs import check_name
@@ -331,10 +332,7 @@ class RayBackend:
     watches and passes on to its run as SIGINT."""
 
     def __init__(self, address: str | None = None, workers: int | None = None):
-        try:
-            import ray
-        except ImportError:
-            raise ConfigError("--backend ray needs Ray: pip install 'discodance[ray]'") from None
+        ray = need("ray")
         self.ray = ray
         if not ray.is_initialized():
             kwargs = {"address": address} if address else {"num_cpus": workers or os.cpu_count()}

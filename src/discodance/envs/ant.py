@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from discodance.core.extras import need
+
 EPISODE_LENGTH = 400
 FRAME_SKIP = 5
 TIMESTEP = 0.03
@@ -148,7 +150,7 @@ class AntMaze:
 
     def __init__(self, maze: str, name: str, episode_length: int | None = None, gear: float | None = None,
                  goal: bool = False):
-        import mujoco
+        mujoco = need("mujoco")
         from mujoco import rollout
 
         self.spec = MAZES[maze]

@@ -37,6 +37,8 @@ import re
 
 import numpy as np
 
+from discodance.core.extras import need
+
 # Off-screen rendering (eval/frames.py) through EGL unless the user chose a backend: MuJoCo and
 # dm_control fix theirs when first imported, and would otherwise look for a display.
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -90,7 +92,8 @@ class DmcSim:
     """A ``HostSimulator`` (envs/host.py) of one DMC task's domain."""
 
     def __init__(self, task: str, name: str, episode_length: int | None = None, rewarded: bool = False):
-        import mujoco
+        mujoco = need("mujoco")
+        need("dm_control")
         from mujoco import rollout
 
         self.task, self.name = task, name

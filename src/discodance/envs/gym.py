@@ -41,6 +41,7 @@ from typing import Callable
 import numpy as np
 
 from discodance.core.errors import ConfigError
+from discodance.core.extras import need
 
 PREFIX = "gym/"
 # The modules a ``gym/<module>:<id>`` name may import in this process: those its user named, on
@@ -63,11 +64,7 @@ POOL, ROW, GENERATION, TERMINAL, ENDED, REWARD, OBS = range(7)
 
 
 def _gymnasium():
-    if importlib.util.find_spec("gymnasium") is None:
-        raise ConfigError("gym/ environments need Gymnasium: pip install 'discodance[gym]' "
-                          "(or pip install 'gymnasium[mujoco]')")
-    import gymnasium
-    return gymnasium
+    return need("gymnasium")
 
 
 def parse_position(text: str) -> tuple[int, ...] | None:

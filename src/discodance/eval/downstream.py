@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from discodance.core.errors import DiscoDanceError
+from discodance.core.extras import need
 from discodance.core.rundir import CONFIG, EVAL, RETURNS, read_json, read_table
 from discodance.eval.summary import skip_broken
 
@@ -124,6 +125,7 @@ AGGREGATES = ("IQM", "Mean", "Median", "Optimality gap")
 def aggregates(matrices: dict[str, np.ndarray], reps: int = 2000, seed: int = 0):
     """rliable's IQM, mean, median and optimality gap of each label's scores with stratified-
     bootstrap 95% intervals: ({label: (4,)}, {label: (2, 4)})."""
+    need("rliable")
     from rliable import library as rly
     from rliable import metrics
 
@@ -194,6 +196,7 @@ def aggregate_figure(matrices, path: Path) -> Path:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    need("rliable")
     from rliable import library as rly
     from rliable import plot_utils
 

@@ -11,6 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from discodance.agents import sac
+from discodance.core.extras import need
 
 # the camera each domain is filmed with (its suite model's names)
 CAMERAS = {"cheetah": "side", "quadruped": "x"}
@@ -20,7 +21,7 @@ def skill_frames(sim, actor, skills, steps: int, n_frames: int = 6, height: int 
                  seed: int = 0) -> np.ndarray:
     """(K, n_frames, height, width, 3) uint8: frames at ``n_frames`` evenly spaced steps of one
     rollout of each discrete skill in ``skills`` (K slot indices) of ``actor``, ``steps`` long."""
-    import mujoco
+    mujoco = need("mujoco")
 
     skills = np.asarray(skills, np.int32)
     camera = CAMERAS.get(getattr(sim, "domain", ""), -1)

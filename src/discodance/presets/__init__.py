@@ -140,6 +140,20 @@ def variant_settings(variant: str | None) -> dict:
     return dict(VARIANTS[variant][0])
 
 
+def sources(env: str, method: str, overrides: dict | None = None) -> dict[str, str]:
+    """Where each setting of ``resolve(env, method, overrides)`` comes from, by command-line name:
+    'default', 'preset' (the paper's for the method on the environment), 'variant' (the named
+    preset after a '+'), or 'set' (the caller's)."""
+    method_name, variant = split_method(method)
+    cfg = resolve(env, method, overrides)
+    preset, named, asked = flatten(paper_preset(method_name, env)), variant_settings(variant), flatten(overrides or {})
+    out = {}
+    for key in cfg.to_flat():
+        out[key] = ("set" if key in asked else "variant" if key in named else "preset" if key in preset
+                    else "default")
+    return out
+
+
 def resolve(env: str, method: str, overrides: dict | None = None) -> Config:
     """The run's configuration: paper preset for (method, env), then the variant named after
     a '+' in ``method`` (if any), then ``overrides``."""

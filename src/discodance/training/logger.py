@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from discodance.core import rundir
+from discodance.core.extras import available
 
 
 class RunLog:
@@ -26,11 +27,13 @@ class RunLog:
         if resume_after_chunk is not None:
             for name in rundir.TABLES:
                 rundir.truncate_rows(self.dir / name, resume_after_chunk)
-        from tensorboardX import SummaryWriter  # imported here: it is slow to import
         purge = resume_steps or [None] * len(seeds)
-        self.writers = [SummaryWriter(str(self.dir / rundir.TENSORBOARD / f"seed_{s}"),
-                                      purge_step=None if p is None else p + 1, flush_secs=30)
-                        for s, p in zip(seeds, purge)]
+        self.writers = [_NoWriter()] * len(seeds)
+        if available("tensorboardX"):  # (TensorBoard's events are optional: the CSVs hold every number)
+            from tensorboardX import SummaryWriter  # imported here: it is slow to import
+            self.writers = [SummaryWriter(str(self.dir / rundir.TENSORBOARD / f"seed_{s}"),
+                                          purge_step=None if p is None else p + 1, flush_secs=30)
+                            for s, p in zip(seeds, purge)]
 
     def train(self, chunk: int, metrics: dict[str, np.ndarray]) -> None:
         rows = []
@@ -61,6 +64,16 @@ class RunLog:
     def close(self) -> None:
         for w in self.writers:
             w.close()
+
+
+class _NoWriter:
+    """TensorBoard's writer where tensorboardX is not installed: writes nothing."""
+
+    def add_scalar(self, *args, **kwargs) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
 
 
 def _scalar(v):
