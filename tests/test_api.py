@@ -141,3 +141,57 @@ def test_a_config_of_a_newer_format_is_refused(tmp_path, capsys):
     (run / rundir.CONFIG).write_text(json.dumps({**json.loads(resolve("maze/y", "diayn").to_json()), "format": 9}))
     assert main(["eval", str(run)]) == 2
     assert "format 9 is not one this version of discodance reads" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------------- videos, W&B, extras
+@pytest.mark.slow
+def test_a_video_of_skills_on_a_mujoco_environment_and_a_gymnasium_one(tmp_path, capsys):
+    from PIL import Image
+    settings = {k: v for k, v in RUN.items() if k not in ("eval_every", "checkpoint_every")}
+    run = discodance.train("dmc/cheetah_run", "diayn", steps=300, out=tmp_path / "dmc", skills=3, max_skills=3,
+                           episode_length=50, **settings)
+    try:
+        assert main(["video", str(run.dir), "--out", str(tmp_path / "dmc.gif"), "--steps", "8", "--skills", "0,2"]) == 0
+    except Exception as err:  # no EGL on this machine
+        pytest.skip(f"no off-screen renderer: {err}")
+    video = Image.open(tmp_path / "dmc.gif")
+    assert video.n_frames == 5 and video.size == (2 * 160, 120)  # steps 0, 2, ..., 8; two skills side by side
+    gym_run = discodance.train("gym/InvertedPendulum-v5", "diayn", steps=300, out=tmp_path / "gym", skills=2,
+                               max_skills=2, **settings)
+    path = gym_run.skills().video(tmp_path / "gym.gif", steps=6, every=3)
+    assert Image.open(path).n_frames == 3
+    assert main(["video", str(run.dir), "--out", str(tmp_path / "dmc.avi")]) == 2
+    assert "a video is a .gif or an .mp4" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("api-run")
+def test_a_maze_has_no_video_but_a_figure(small_run, tmp_path, capsys):
+    assert main(["video", str(small_run.dir), "--out", str(tmp_path / "v.gif")]) == 2
+    assert "a maze's skills are drawn by `discodance plot`" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_weights_and_biases_logs_beside_the_csvs_offline(tmp_path, monkeypatch):
+    pytest.importorskip("wandb")
+    monkeypatch.setenv("WANDB_MODE", "offline")
+    monkeypatch.setenv("WANDB_SILENT", "true")
+    settings = {k: v for k, v in RUN.items() if k not in ("eval_every", "checkpoint_every")}
+    run = discodance.train("maze/y", "diayn", steps=1000, out=tmp_path / "run", skills=4, max_skills=4,
+                           wandb="discodance-tests", **settings)
+    logged = list((run.dir / "wandb").glob("offline-run-*/run-*.wandb"))
+    assert len(logged) == 1 and logged[0].stat().st_size > 0
+    from discodance.presets import run_label  # the project is where it logs, not a setting of the table's row
+    assert "wandb" not in run_label(json.loads((run.dir / "config.json").read_text()))
+
+
+def test_a_missing_extra_is_named_in_one_line_with_its_install(monkeypatch, tmp_path, capsys):
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # as if it were not installed
+    assert main(["train", "--env", "ant/u", "--method", "diayn+cpu", "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == ("discodance: error: the Ant mazes, DMC and rendering need mujoco, which is not installed: "
+                   "pip install 'discodance[mujoco]'")
+    monkeypatch.setitem(sys.modules, "rliable", None)
+    from discodance.core.extras import need
+    with pytest.raises(ConfigError, match=r"pip install 'discodance\[aggregates\]'"):
+        need("rliable")

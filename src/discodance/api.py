@@ -24,6 +24,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from discodance import methods
 from discodance.agents import sac
 from discodance.config import Config, flatten
 from discodance.core import rundir
@@ -211,6 +212,36 @@ class Skills:
         skill_of = self._skill_array(skill, episodes)
         positions, _, rewards = self._pieces.rollouts(self.actor, skill_of, jax.random.PRNGKey(key), deterministic)
         return {"positions": np.asarray(positions), "returns": np.asarray(rewards).sum(-1)}
+
+    def video(self, path: PathLike, skills=None, steps: int | None = None, every: int = 2, fps: int = 20,
+              seed: int = 0) -> Path:
+        """A video of ``skills`` (default: the first 10, or 10 from the prior for continuous
+        skills), each with its policy mean from a fresh reset, side by side, written to ``path``
+        (.gif, or .mp4 where ffmpeg is): on the MuJoCo environments and on Gymnasium
+        environments that render; ``steps`` long (default: the run's episode length)."""
+        from discodance.eval import frames
+        if not methods.get(self.method).one_policy_per_skill:
+            raise ConfigError(f"a video of {self.method}'s skills is not offered: each runs its ancestors' policies "
+                              f"before its own (`discodance plot` draws them)")
+        if skills is None:
+            skills = (self.skills[:10] if self.discrete else
+                      [self.sample_skill(k) for k in range(10)])
+        steps = steps or self._pieces.T
+        sim = getattr(self.env, "sim", None)
+        if hasattr(sim, "model"):  # MuJoCo: the Ant mazes, DMC
+            video = frames.skill_video(sim, self.actor, np.asarray(skills), steps, every, seed=seed)
+        elif hasattr(sim, "rendering_env"):  # a Gymnasium environment
+            env = sim.rendering_env()
+            low, high = sim._lo, sim._hi
+            to_box = lambda o, z: low + (self.act(o, z) / self._pieces.r + 1.0) / 2.0 * (high - low)  # noqa: E731
+            try:
+                video = frames.gymnasium_video(env, to_box, skills, steps, every, seed)
+            finally:
+                env.close()
+        else:
+            raise ConfigError(f"{self.env_name} has no renderer: a maze's skills are drawn by `discodance plot` "
+                              f"(skills.png)")
+        return frames.write_video(video, Path(path), fps)
 
     def _gymnasium_rollout(self, env, skill, episodes, deterministic, key, steps):
         from discodance.envs.gym import flatten_obs

@@ -1,4 +1,4 @@
-"""The command line: ``discodance train | finetune | eval | plot | sweep | table | bench``."""
+"""The command line: ``discodance train | finetune | eval | plot | video | sweep | table | bench``."""
 
 from __future__ import annotations
 
@@ -282,6 +282,12 @@ def cmd_plot(args) -> int:
         for path in plot_sweep(args.run_dirs[0], Path(args.out or args.run_dirs[0])):
             print(f"wrote {path}")
         return 0
+    folder = args.run_dirs[0]
+    if len(args.run_dirs) == 1 and not (folder / CONFIG).exists() and any(folder.rglob(CONFIG)):
+        found = len(list(folder.rglob(CONFIG)))
+        print(f"nothing to draw yet: {folder} is a folder of {found} run(s) with no finished finetuning run and no "
+              f"sweep.json; `discodance plot RUN` draws one run, `discodance table {folder}` tabulates them")
+        return 0
     for d in args.run_dirs:
         _refuse_finetuning(d, "plot")
     runs = [open_run(d) for d in args.run_dirs]
@@ -517,6 +523,27 @@ def cmd_table(args) -> int:
     return 0
 
 
+def cmd_video(args) -> int:
+    from discodance.api import load
+    if Path(args.out).exists() and Path(args.out).is_dir():
+        raise DiscoDanceError(f"--out {args.out} is a folder; give the video's file name (.gif or .mp4)")
+    if Path(args.out).suffix.lower() not in (".gif", ".mp4"):
+        raise DiscoDanceError(f"--out {args.out}: a video is a .gif or an .mp4")
+    rundir.writable(Path(args.out).parent)
+    skills = load(args.run_dir, seed=args.seed)
+    chosen = None
+    if args.skills:
+        try:
+            chosen = [int(k) for k in args.skills.split(",")]
+        except ValueError:
+            raise ConfigError(f"--skills takes skill slots separated by commas, e.g. 0,3,5; got {args.skills!r}") from None
+    if args.steps is not None and args.steps < 1:
+        raise ConfigError(f"--steps must be at least 1, got {args.steps}")
+    path = skills.video(args.out, skills=chosen, steps=args.steps, every=args.every)
+    print(f"wrote {path}")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from discodance import bench
     from discodance.config import apply_overrides
@@ -628,6 +655,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--at", type=int, metavar="STEPS",
                    help="read every run (finished or not) at this budget from its coverage.csv")
     p.set_defaults(fn=cmd_table)
+
+    p = sub.add_parser("video", help="a video of a run's skills (MuJoCo environments, Gymnasium ones that render)")
+    p.add_argument("run_dir", type=Path, help="the run directory (its last checkpoint)")
+    p.add_argument("--out", type=Path, required=True, help="the video file: .gif, or .mp4 where ffmpeg is installed")
+    p.add_argument("--skills", help="skill slots side by side, e.g. 0,3,5 (default: the first 10)")
+    p.add_argument("--steps", type=int, help="steps of each skill (default: the episode length)")
+    p.add_argument("--every", type=int, default=2, help="a frame every this many steps (default 2)")
+    p.add_argument("--seed", type=int, help="the seed whose policy acts (default: the run's first)")
+    p.set_defaults(fn=cmd_video)
 
     p = sub.add_parser("bench", help="training throughput and its share of the machine's matmul rate")
     p.add_argument("--env", default="maze/bottleneck", help="the environment (default maze/bottleneck)")

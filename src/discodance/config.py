@@ -177,6 +177,9 @@ class Config:
     """Evaluate with the policy mean instead of sampling (the release samples)."""
     checkpoint_every: int = 100_000
     """Environment steps between checkpoints."""
+    wandb: str = ""
+    """Also log every chunk's metrics and every evaluation to Weights & Biases, in this project
+    (pip install 'discodance[wandb]'; WANDB_MODE=offline keeps them on disk); empty: off."""
 
     own: object = None
     """The method's own settings (``methods/<method>.py: Settings``); None if it has none."""

@@ -209,6 +209,19 @@ class GymSim:
             return int(np.shape(self._position(jnp.zeros(self.obs_dim)))[-1])
         return self.obs_dim
 
+    def rendering_env(self):
+        """A new copy of the environment that renders frames as arrays (``render()`` -> (H, W, 3)),
+        for a video of the skills; ConfigError where it cannot."""
+        try:
+            env = self._make_one(render_mode="rgb_array")
+        except TypeError:  # a function of the user's, which takes no render_mode: it may render already
+            env = self._make_one()
+        if getattr(env, "render_mode", None) != "rgb_array":
+            env.close()
+            raise ConfigError(f"{self.name} does not render frames as arrays: make it with render_mode='rgb_array' "
+                              f"(from_gymnasium(lambda: gymnasium.make(..., render_mode='rgb_array')))")
+        return env
+
     # ---- the HostSimulator calls
     def reset(self, seeds: np.ndarray) -> np.ndarray:
         pool_id = self._pool_for(len(seeds))
@@ -369,9 +382,9 @@ def maker(env_or_id, env_kwargs: dict | None = None, episode_length: int | None 
             raise ConfigError(_unregistered(env_id, e)) from None
         limit = episode_length or spec.max_episode_steps
 
-        def make_one():
+        def make_one(**extra):  # (extra: render_mode="rgb_array", for a video)
             try:
-                return gym.make(env_id, max_episode_steps=limit, **kwargs)
+                return gym.make(env_id, max_episode_steps=limit, **kwargs, **extra)
             except (ImportError, gym.error.DependencyNotInstalled) as e:
                 raise ConfigError(f"{name} needs a package that is not installed ({e}); for Gymnasium's MuJoCo "
                                   f"set: pip install 'gymnasium[mujoco]'") from None

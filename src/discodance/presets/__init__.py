@@ -72,7 +72,8 @@ VARIANTS = {
 
 # Config fields that say how long a run is and how it is kept, not what it learns: left out
 # when a run is compared with its preset (a cell of a table holds runs of every budget).
-BOOKKEEPING = ("env", "method", "variant", "seed", "seeds", "steps", "eval_every", "checkpoint_every", "maze_sha256")
+BOOKKEEPING = ("env", "method", "variant", "seed", "seeds", "steps", "eval_every", "checkpoint_every", "maze_sha256",
+               "wandb")
 # Settings that say how a run is evaluated, not what it learns: a table shows them as columns
 # (docs/coverage.md), not as settings of a row.
 PROTOCOL = ("eval_deterministic", "upside.eval_horizon")

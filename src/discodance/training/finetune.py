@@ -144,7 +144,7 @@ def start(from_dir, task: str, out, steps: int | None = None, scratch: bool = Fa
         raise
     trainer = FinetuneTrainer(run, state, {"chunk": 0, "next_eval": cfg.eval_every,
                                            "next_checkpoint": cfg.checkpoint_every})
-    trainer.log = RunLog(run.dir, run.seeds, resume_after_chunk=0)  # (rows of a start that never checkpointed go)
+    trainer.log = RunLog(run.dir, run.seeds, resume_after_chunk=0, cfg=cfg)  # (rows of a start that never checkpointed go)
     return trainer
 
 

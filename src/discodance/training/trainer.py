@@ -189,7 +189,7 @@ CHECKPOINT_FORMAT = 2
 # Settings that say how long a run is, how it is evaluated and kept, not what its state holds: a
 # checkpoint is the same run's whichever of these its config.json now has.
 _NOT_LEARNING = ("steps", "variant", "eval_every", "eval_episodes", "eval_deterministic", "checkpoint_every",
-                 "maze_sha256")
+                 "maze_sha256", "wandb")
 
 
 def learning_settings(cfg: Config) -> dict:
@@ -303,7 +303,7 @@ class Trainer:
         trainer = cls(run, state, meta)
         trainer.restarted = restart
         trainer.log = RunLog(run.dir, run.seeds, resume_after_chunk=0 if restart else None,
-                             resume_steps=[0] * len(run.seeds) if restart else None)
+                             resume_steps=[0] * len(run.seeds) if restart else None, cfg=cfg)
         return trainer
 
     @classmethod
@@ -341,7 +341,8 @@ class Trainer:
             raise
         trainer = cls(run, state, meta)
         trainer.provenance_changed = changed
-        trainer.log = RunLog(run.dir, run.seeds, resume_after_chunk=meta["chunk"], resume_steps=meta["env_steps"])
+        trainer.log = RunLog(run.dir, run.seeds, resume_after_chunk=meta["chunk"], resume_steps=meta["env_steps"],
+                             cfg=run.cfg)
         return trainer
 
     # ------------------------------------------------------------------ the loop

@@ -1,0 +1,70 @@
+"""The Ant CPU search as a table (docs/reproduction.md, "Ant on a CPU"): one row per run below
+the folders given and per budget, with the settings it changed from the `cpu` preset, the mean
+over its seeds of the discriminator's and the skills' accuracy (metrics.csv, the chunk at that
+budget), the sampled coverage (coverage.csv), the policy-mean coverage and the sampled one from
+its final evaluation (eval.json), its growths, whether any guide reward was paid, and its wall
+time (from the times of its files, which a fresh checkout does not keep).
+
+    python scripts/ant_search.py diagnostics/ant-cpu-search [--at 300000,600000]
+"""
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from discodance.core.rundir import read_table
+from discodance.presets import describe_settings, settings_changed
+
+
+def at(rows: list[dict], steps: int, column: str):
+    """The mean over seeds of ``column`` at the first chunk at or past ``steps`` (None before it)."""
+    reached = sorted({r["env_steps"] for r in rows if r["env_steps"] >= steps})
+    if not reached:
+        return None
+    here = [r[column] for r in rows if r["env_steps"] == reached[0] and column in r]
+    return float(np.mean(here)) if here else None
+
+
+def fmt(value, digits=2):
+    return "–" if value is None else f"{value:.{digits}f}"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("folders", nargs="+", type=Path)
+    parser.add_argument("--at", default="300000,600000,1200000")
+    args = parser.parse_args()
+    budgets = [int(b) for b in args.at.split(",")]
+    print("| run | settings | env steps | disc. acc. | skill acc. | coverage (sampled) | final: sampled · policy mean "
+          "| growths | r_guide > 0 | wall |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for config in sorted(p for folder in args.folders for p in folder.rglob("config.json")):
+        run = config.parent
+        values = json.loads(config.read_text())
+        metrics, coverage = read_table(run / "metrics.csv"), read_table(run / "coverage.csv")
+        if not metrics:
+            continue
+        final = "–"
+        if (run / "eval.json").exists():
+            summary = json.loads((run / "eval.json").read_text())
+            protocols = summary.get("protocols", {})
+            final = " · ".join(fmt(protocols.get(p, {}).get("mean"), 1) for p in ("sampled", "policy-mean"))
+        growths = max(r["growths"] for r in metrics)
+        guided = any(r.get("r_guide", 0) > 0 for r in metrics)
+        wall = "–"  # from its files' times: config.json written at the start, eval.json at the end (a
+        if (run / "eval.json").exists():  # checkout loses them: the docs' table records it)
+            minutes = ((run / "eval.json").stat().st_mtime - config.stat().st_mtime) / 60
+            wall = f"{minutes:.0f} min" if minutes > 1 else "–"
+        changed = describe_settings(settings_changed(values))
+        for steps in budgets:
+            if at(metrics, steps, "disc_accuracy") is None:
+                continue
+            print(f"| {run.name} | {changed} | {steps:,} | {fmt(at(metrics, steps, 'disc_accuracy'))} "
+                  f"| {fmt(at(metrics, steps, 'skill_accuracy'))} | {fmt(at(coverage, steps, 'coverage'), 1)} "
+                  f"| {final if steps == budgets[-1] or steps >= max(r['env_steps'] for r in metrics) else ''} "
+                  f"| {growths} | {'yes' if guided else 'no'} | {wall} |")
+
+
+if __name__ == "__main__":
+    main()
