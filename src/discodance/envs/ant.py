@@ -1,7 +1,7 @@
 """The paper's Ant mazes, ``ant/empty``, ``ant/u``, ``ant/pi``: the RIS / multiworld ant in small
 walled mazes, simulated by MuJoCo on the host (``envs/host.py``). The geometry, the body, the
-physics and the protocol are ``shared/reference/antmazes.md``'s; the MJCF is generated here
-from its wall boxes and body description (nothing copied from the sources it describes).
+physics and the protocol are those of the RIS / multiworld models (docs/environments.md); the
+MJCF is generated here from their wall boxes and body description (numbers only, no file copied).
 
 * physics: RK4, timestep 0.03 s, frame_skip 5 (0.15 s per env step), gear 10 (Pi, Empty) or
   30 (U), a setting (``ant_gear``);

@@ -6,8 +6,7 @@ loads them with state observations and action repeat 1: 1,000 steps per episode,
 [-1, 1] rescaled to the actuators' ranges. The cheetah's ground is 200 m long instead of 100
 (URLB's model, by an edit of the suite's XML at load time; a plane collides everywhere, so only
 rendering sees it). Pretraining uses a domain's physics and ignores the reward; ``reward``
-gives each task's, the suite's three and URLB's five written here from
-``shared/reference/dmc_tasks.md`` (section 1):
+gives each task's, the suite's three and URLB's five written here from URLB's task definitions:
 
     cheetah_run            clip(v / 10, 0, 1)         v: torso subtree linear velocity, x
     cheetah_run_backward   clip(-v / 10, 0, 1)

@@ -1,5 +1,6 @@
-"""Obstacle-aware distances in a walled maze: the Ant goal-reaching task's reward
-(``shared/reference/antmazes.md`` section 6).
+"""Obstacle-aware distances in a walled maze: the Ant goal-reaching task's reward, minus the
+shortest collision-free distance to the goal normalised so that its lowest value is -1 (the paper,
+Section 4.2.2; docs/finetuning.md).
 
 The free area is cut into square cells (0.05 m by default); a cell whose centre lies inside a
 wall box (grown by ``inflate``) is blocked. ``scipy.sparse.csgraph.dijkstra`` on the 8-connected

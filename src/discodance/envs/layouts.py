@@ -20,7 +20,7 @@ import numpy as np
 from discodance.core.errors import ConfigError, MazeFileError
 
 # ---------------------------------------------------------------------------
-# The paper's five mazes (wall data from reference/mazes2d.md, section 3).
+# The paper's five mazes: the wall data of the EDL / sibling-rivalry mazes the paper uses.
 # ---------------------------------------------------------------------------
 
 _PAPER_MAZES = {

@@ -1,4 +1,4 @@
-"""The paper's reported numbers (NeurIPS 2023; reference/results.md), to compare against."""
+"""The paper's reported numbers (NeurIPS 2023, its Tables 1(a), 1(b), 2 and 3), to compare against."""
 
 # Table 1(a): state coverage (%) on the 2D mazes, mean and std over 10 seeds.
 TABLE1 = {
@@ -35,7 +35,7 @@ TABLE1B = {
 }
 ANT_MAZES = ("ant/empty", "ant/u", "ant/pi")
 # Table 3: r_skill with and without the guide reward on Ant Pi (its LSD stds, 3.34 both, equal
-# DIAYN's: possibly a copy error, reference/results.md).
+# DIAYN's: possibly a copy error in the paper).
 TABLE3 = {"diayn": (22.50, 3.34), "disco-dance": (39.00, 4.85), "lsd": (38.80, 3.34), "lsd-disco": (45.80, 3.34)}
 TABLE3_ROWS = {"diayn": "DIAYN", "disco-dance": "DIAYN + r_guide (DISCO-DANCE)", "lsd": "LSD",
                "lsd-disco": "LSD + r_guide"}
