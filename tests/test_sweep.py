@@ -353,12 +353,14 @@ def test_the_ant_tables_name_the_cpu_preset_and_mark_its_budget(tmp_path):
     fake_run(tmp_path, "ant/pi", "lsd-disco", "cpu", [30.0, 30.0, 33.0], 300_000, **cpu)
     fake_run(tmp_path, "ant/u", "diayn", "cpu", [40.0], 300_000, **cpu)
     fake_run(tmp_path, "dmc/cheetah_run", "diayn", "cpu", [None, None], 300_000, **cpu)  # no coverage on DMC
+    fake_run(tmp_path, "ant/u", "random", "cpu", [27.0, 25.0], 300_000, **cpu)  # the floor, beside them
     cells = tables.collect(tmp_path)
     assert not any(env.startswith("dmc/") for env, _ in cells)
     t1b = tables.table1b(cells)
     row = {line.split(" | ")[0].strip("| "): line for line in t1b.splitlines()[2:]}
     assert "**22.0 ± 2.8**† [2, 300k]" in row["DISCO-DANCE (cpu preset)"] and "39.0 ± 4.8" in row["DISCO-DANCE (cpu preset)"]
     assert "**40.0**† [1, 300k]" in row["DIAYN (cpu preset)"] and "SMM (cpu preset)" not in row  # no SMM runs
+    assert "26.0 ± 1.4† [2, 300k]" in row["uniform random actions (cpu preset)"]
     t3 = tables.table3(cells)
     assert "LSD + r_guide (cpu preset) | **31.0 ± 1.7**† [3, 300k] | 45.8 ± 3.3" in t3
     assert "DIAYN (cpu preset)" not in t3  # its only run is on U

@@ -283,18 +283,31 @@ def _rendered(spec, cells, latex, mean_cells) -> str | None:
     return None if spec is None else render(cells, *spec, latex, mean_cells)
 
 
-# The CPU-sized preset of the Ant and DMC runs (presets.VARIANTS["cpu"]): its rows are named as such.
-CPU = "+cpu"
+# The CPU-sized presets of the Ant and DMC runs (presets.VARIANTS): their rows are named as such.
+CPU_VARIANTS = {"+cpu": "cpu preset", "+cpu-protocol": "CPU protocol"}
+
+
+def _base(label: str) -> str:
+    """A row's method without its CPU preset: ``diayn+cpu-protocol`` -> ``diayn``."""
+    for suffix in sorted(CPU_VARIANTS, key=len, reverse=True):
+        if label.endswith(suffix):
+            return label[: -len(suffix)]
+    return label
 
 
 def _ant_rows(cells, methods, names, mazes) -> dict:
-    """Each method's row at the paper's preset, and at the cpu preset where it has runs on ``mazes``."""
+    """Each method's row at the paper's preset, and at each CPU preset where it has runs on
+    ``mazes``; uniform random actions' row at each preset where it has runs (the floor)."""
     labels = {label for maze, label in cells if maze in mazes}
     rows = {}
     for m in methods:
         rows[m] = names[m]
-        if m + CPU in labels:
-            rows[m + CPU] = f"{names[m]} (cpu preset)"
+        for suffix, what in CPU_VARIANTS.items():
+            if m + suffix in labels:
+                rows[m + suffix] = f"{names[m]} ({what})"
+    for suffix, what in {"": "", **CPU_VARIANTS}.items():
+        if "random" + suffix in labels:
+            rows["random" + suffix] = "uniform random actions" + (f" ({what})" if what else "")
     return rows
 
 
@@ -303,7 +316,7 @@ def _table1b_spec(cells, mean_cells):
         return None
     rows = _ant_rows(cells, paper.TABLE1_METHODS, paper.NAMES, paper.ANT_MAZES)
     cols = {m: "Ant " + m.partition("/")[2].capitalize().replace("Pi", "Π") for m in paper.ANT_MAZES}
-    return rows, cols, lambda r, c: paper.TABLE1B.get(r.removesuffix(CPU), {}).get(c)
+    return rows, cols, lambda r, c: paper.TABLE1B.get(_base(r), {}).get(c)
 
 
 def table1b(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
@@ -313,10 +326,10 @@ def table1b(cells, latex: bool = False, mean_cells: dict | None = None) -> str |
 
 
 def _table3_spec(cells, mean_cells):
-    if not any(maze == "ant/pi" and label.removesuffix(CPU) in paper.TABLE3 for maze, label in cells):
+    if not any(maze == "ant/pi" and _base(label) in paper.TABLE3 for maze, label in cells):
         return None
     rows = _ant_rows(cells, paper.TABLE3_ROWS, paper.TABLE3_ROWS, ("ant/pi",))
-    return rows, {"ant/pi": "Ant Π"}, lambda r, c: paper.TABLE3.get(r.removesuffix(CPU))
+    return rows, {"ant/pi": "Ant Π"}, lambda r, c: paper.TABLE3.get(_base(r))
 
 
 def table3(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
@@ -326,10 +339,11 @@ def table3(cells, latex: bool = False, mean_cells: dict | None = None) -> str | 
 
 def _in_paper_tables(maze: str, label: str) -> bool:
     base = label.removesuffix(OLD_RULE)
-    ant = label.removesuffix(CPU)
+    ant = _base(label)
     return (maze in paper.TABLE1_MAZES and (label in paper.TABLE1_METHODS or base == "disco-dance")) or \
         (maze == "bottleneck" and base in paper.TABLE2_ROWS) or \
-        (maze in paper.ANT_MAZES and ant in paper.TABLE1_METHODS) or (maze == "ant/pi" and ant in paper.TABLE3)
+        (maze in paper.ANT_MAZES and (ant in paper.TABLE1_METHODS or ant == "random")) or \
+        (maze == "ant/pi" and ant in paper.TABLE3)
 
 
 def others(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:

@@ -163,8 +163,10 @@ def resolve(env: str, method: str, overrides: dict | None = None) -> Config:
     overrides = {**variant_settings(variant), "variant": variant or "", **(overrides or {})}
     check_keys(overrides)
     values = {name: value for name, value in defaults().items() if "." not in name or name.startswith(method + ".")}
-    values.update(paper_preset(method, env))
+    preset = paper_preset(method, env)
+    values.update(preset)
     values.update(overrides)
-    if "max_skills" not in overrides and values["skills"] > values["max_skills"]:
-        values["max_skills"] = values["skills"]
+    fixed = not values["grow"] and preset.get("skills") == preset.get("max_skills")
+    if "max_skills" not in overrides and (values["skills"] > values["max_skills"] or fixed):
+        values["max_skills"] = values["skills"]  # (a fixed skill set of another size stays a fixed set)
     return build(values).validated()
