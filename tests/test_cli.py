@@ -38,8 +38,8 @@ def test_a_run_of_hours_on_a_cpu_says_so_and_names_the_cpu_preset():
 
 
 def test_a_closed_pipe_ends_quietly():
-    done = subprocess.run(f"{sys.executable} -m discodance.cli train --list-settings | head -1", shell=True,
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(f"{sys.executable} -m discodance.cli train --list-settings --method diayn | head -1",
+                          shell=True, capture_output=True, text=True, timeout=120)
     assert done.stdout.startswith("the settings of") and "Traceback" not in done.stderr and not done.stderr.strip()
 
 

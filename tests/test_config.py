@@ -59,7 +59,7 @@ def test_list_settings_names_every_setting_with_its_default_and_meaning(capsys):
 def test_every_registered_method_has_a_doc_page_and_a_summary():
     for name, method in methods.REGISTRY.items():
         assert method.name == name and len(method.summary) == 4 and all(method.summary)
-        page = "disco-dance" if name == "disco-dance" else name.replace("lsd-disco", "lsd")
+        page = "disco-dance" if name == "disco-dance" else name.replace("lsd-disco", "lsd").replace("metra-disco", "metra")
         assert (ROOT / "docs" / "algorithms" / f"{page}.md").exists(), name
 
 

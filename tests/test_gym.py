@@ -181,9 +181,8 @@ def test_the_documented_example_environment_is_a_valid_gymnasium_environment(mon
 
 
 def test_a_missing_gymnasium_names_the_pip_command(monkeypatch):
-    import importlib.util
-    real = importlib.util.find_spec
-    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "gymnasium" else real(name, *a))
+    import sys
+    monkeypatch.setitem(sys.modules, "gymnasium", None)  # (what an import of a missing module meets)
     with pytest.raises(ConfigError, match=r"pip install 'discodance\[gym\]'"):
         envs.make("gym/Pendulum-v1")
 

@@ -14,8 +14,10 @@ LEVEL = {name: i for i, layer in enumerate(LAYERS) for name in layer.split()}
 
 
 def layer_of(module: str) -> str:
-    """``discodance.training.engine`` -> ``train``."""
-    return module.split(".")[1]
+    """``discodance.training.engine`` -> ``training``; a name the front door defines (``discodance.__version__``)
+    belongs to the top layer, since ``discodance/__init__.py`` imports the API."""
+    part = module.split(".")[1]
+    return part if part in LEVEL else "cli"
 
 
 def package_of(path: Path) -> str:

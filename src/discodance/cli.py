@@ -59,7 +59,7 @@ def _spans(cpus: list[int]) -> str:
 
 def cmd_train(args) -> int:
     from discodance import api
-    from discodance.config import apply_overrides, field_docs
+    from discodance.config import apply_overrides, defaults, field_docs
 
     if args.list_settings or args.print_config:
         from discodance.presets import resolve, sources
@@ -68,6 +68,11 @@ def cmd_train(args) -> int:
         cfg = resolve(env, method, overrides)
         if args.print_config:
             print(cfg.to_json())
+            return 0
+        if args.env is None and args.method is None and not overrides:  # every setting of every method
+            values = defaults()
+            for name, doc in field_docs().items():
+                print(f"{name} = {values[name]!r}\n    {doc}")
             return 0
         values, origin, docs = cfg.to_flat(), sources(env, method, overrides), field_docs()
         print(f"the settings of {cfg.method}{'+' + cfg.variant if cfg.variant else ''} on {cfg.env}, and where each "

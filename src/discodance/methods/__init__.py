@@ -10,11 +10,13 @@ from __future__ import annotations
 import difflib
 
 from discodance.core.errors import ConfigError
-from discodance.methods import aps, diayn, disco_dance, disdain, lsd, lsd_disco, random_policy, smm, upside
+from discodance.methods import (aps, diayn, disco_dance, disdain, lsd, lsd_disco, metra, metra_disco, random_policy,
+                                smm, upside)
 from discodance.methods.base import Method
 
 REGISTRY: dict[str, Method] = {m.METHOD.name: m.METHOD for m in
-                               (disco_dance, diayn, disdain, smm, aps, lsd, lsd_disco, upside, random_policy)}
+                               (disco_dance, diayn, disdain, smm, aps, lsd, lsd_disco, upside, metra, metra_disco,
+                                random_policy)}
 METHODS = tuple(REGISTRY)
 
 

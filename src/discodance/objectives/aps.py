@@ -22,6 +22,7 @@ class Aps:
 
     discrete = False
     tracks_accuracy = False
+    successor_features = True  # the critic: Q = psi(s, a, w)^T w
 
     def __init__(self, feature_dim, skill_dim, hidden, lr, features, knn_k: int, knn_clip: float = 1e-4,
                  reference_size: int = 0):
@@ -62,6 +63,11 @@ class Aps:
 
     def unit_features(self, state, x):
         """phi / ||phi|| of ``x``, already the objective's input (``features(obs)``, the
-        evaluation's positions): the regressors of a task's skill downstream (r ~ w^T phi)."""
+        evaluation's positions)."""
         phi = nets.mlp_apply(state["params"], x)
         return phi / jnp.maximum(jnp.linalg.norm(phi, axis=-1, keepdims=True), 1e-8)
+
+    def task_features(self, state, positions):
+        """The features whose linear combination is this skill reward along trajectories (N, T+1, d):
+        phi(s') / ||phi(s')|| (N, T, d), the regressors of a task's skill downstream (r ~ w^T phi)."""
+        return self.unit_features(state, positions[:, 1:])

@@ -11,7 +11,9 @@ The baselines (paper Section 2.2 and 4.1; docs/algorithms/):
 
 * ``disagreement``        DISDAIN's ensemble information gain
 * ``smm_reward``          SMM's state-marginal-matching reward
-* ``lsd_reward``          LSD's (phi(s') - phi(s))^T z, with ``centred_one_hot`` skills
+* ``lsd_reward``          LSD's and METRA's (phi(s') - phi(s))^T z, with ``centred_one_hot`` skills
+* ``metra_penalty``       METRA's constraint 1 - ||phi(s) - phi(s')||^2, clamped at the slack
+* ``metra_dual_loss``     METRA's loss of the Lagrange multiplier, log lambda * mean penalty
 * ``apt_entropy_reward``  APS's particle entropy; ``aps_exploit_reward``; ``least_squares_task``
 
 Why closed form for the KL: both policies are tanh-squashed diagonal Gaussians sharing the
@@ -75,8 +77,27 @@ def smm_reward(state_surprise, n_skills, log_q_z, state_coef, latent_coef, predi
 
 
 def lsd_reward(phi_s, phi_next, skill_vector):
-    """LSD's reward (Park et al., 2022): (phi(s') - phi(s))^T z, with phi 1-Lipschitz."""
+    """LSD's reward (Park et al., 2022): (phi(s') - phi(s))^T z, with phi 1-Lipschitz; METRA's
+    too (Park et al., 2024), its phi held to a temporal distance instead (``metra_penalty``)."""
     return ((phi_next - phi_s) * skill_vector).sum(-1)
+
+
+def metra_penalty(phi_s, phi_next, slack: float, per_dimension: bool = False):
+    """METRA's constraint ||phi(s) - phi(s')||^2 <= 1 for adjacent states as a penalty,
+    min(slack, 1 - ||phi(s) - phi(s')||^2): negative where the constraint is broken, and at most
+    ``slack`` where it holds, so that phi gains nothing by shrinking past it. ``per_dimension``:
+    the squared distance averaged over phi's dimensions, as the release computes it (a bound of d
+    on the sum)."""
+    squared = jnp.square(phi_next - phi_s)
+    distance = squared.mean(-1) if per_dimension else squared.sum(-1)
+    return jnp.minimum(slack, 1.0 - distance)
+
+
+def metra_dual_loss(log_lambda, penalty):
+    """The Lagrange multiplier's loss, log lambda * mean(penalty) (the penalty held fixed): its
+    gradient descent lowers lambda while the constraint holds (penalty > 0) and raises it while
+    the constraint is broken."""
+    return log_lambda * jax.lax.stop_gradient(penalty).mean()
 
 
 def centred_one_hot(skill, active):

@@ -20,7 +20,9 @@ class TaskReward:
     def __init__(self, pretrained):
         self.discrete = pretrained.discrete
         self.skill_dim = getattr(pretrained, "skill_dim", 1)
-        self.pretrained = pretrained  # its prior over continuous skills draws APS's regression episodes
+        # the critic the pretrained networks have (APS's successor features, METRA's plain one)
+        self.successor_features = False if pretrained.discrete else pretrained.successor_features
+        self.pretrained = pretrained  # its prior over continuous skills draws the regression episodes of a continuous skill's task
 
     def sample_skill(self, key):
         return self.pretrained.sample_skill(key)

@@ -74,6 +74,8 @@ class Pieces:
         # discrete skills index the skill set's slots; continuous skills are vectors in R^d
         self.skill_dim = 1 if self.discrete else self.objective.skill_dim
         self.skill_rows = self.capacity if self.discrete else self.skill_dim
+        # a critic of successor features psi(s, a, w), Q = psi^T w, where the objective asks for one (APS)
+        self.successor_features = not self.discrete and self.objective.successor_features
         self.bonus = (gd.GuideBonus(cfg.guide_coef, cfg.epsilon, cfg.apprentice_weighting, cfg.kl_clamp)
                       if cfg.guide else None)
         self.sac = sac.SacSettings(lr=cfg.lr, discount=cfg.discount, tau=cfg.tau, entropy_coef=cfg.entropy_coef,
@@ -93,7 +95,7 @@ class Pieces:
         k_agent, key = jax.random.split(key)
         k_actor, k_critic, k_objective = jax.random.split(k_agent, 3)
         agent = sac.init_agent(k_actor, k_critic, self.obs_dim, self.action_dim, self.skill_rows, cfg.hidden_dim,
-                               cfg.lr, successor_features=0 if self.discrete else self.skill_dim,
+                               cfg.lr, successor_features=self.skill_dim if self.successor_features else 0,
                                tuned_entropy_coef=cfg.entropy_coef if cfg.entropy_tuning else None)
         guide = gd.init_guide(agent.actor, cfg.walk_queue, self.disc_dim) if cfg.guide else None
         zero = jnp.zeros((), jnp.int32)

@@ -149,20 +149,21 @@ def start(from_dir, task: str, out, steps: int | None = None, scratch: bool = Fa
 
 
 def infer_skill(run: Run, pretrained: Run, pre_state, state) -> np.ndarray:
-    """(seeds, d) unit skills: for a pretrained APS, w = argmin ||phi w - r|| over 4,096
-    transitions of prior skills in the task (phi its unit features of s'), normalised; for
-    SCRATCH (``pre_state`` None), a skill from the prior."""
+    """(seeds, d) unit skills: for pretrained continuous skills, w = argmin ||f w - r|| over 4,096
+    transitions of prior skills in the task, f the objective's ``task_features`` (APS: its unit
+    features of s'; METRA: phi(s') - phi(s)), normalised; for SCRATCH (``pre_state`` None), a
+    skill from the prior."""
     from discodance.objectives.rewards import least_squares_task
     keys = seed_keys(run.cfg, _SELECT)
     if pre_state is None:
         sample = run.engine.pieces.objective.sample_skill
         return np.stack([np.asarray(sample(k)) for k in keys])
     positions, rewards = run.engine.skill_returns(state, keys)  # (seeds, N, T+1, d), (seeds, N, T)
-    aps = pretrained.engine.pieces.objective
+    pretrained_objective = pretrained.engine.pieces.objective
     skills = []
     for i in range(run.cfg.seeds):
         objective = jax.tree.map(lambda x: x[i], pre_state.objective)
-        phi = aps.unit_features(objective, positions[i, :, 1:])
+        phi = pretrained_objective.task_features(objective, positions[i])
         skills.append(np.asarray(least_squares_task(phi.reshape(-1, phi.shape[-1]), rewards[i].reshape(-1))))
     return np.stack(skills)
 
