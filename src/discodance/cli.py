@@ -149,7 +149,7 @@ def _train_and_report(trainer, args) -> int:
 
 
 def _print_resumed(trainer, run_dir) -> None:
-    if trainer.provenance_changed:
+    if trainer.provenance_changed and not trainer.restarted:  # (a restart from step 0 has nothing to round)
         print(f"note: {run_dir} last ran with other software or hardware ({'; '.join(trainer.provenance_changed)}): "
               f"it goes on, but rounds differently from a run never interrupted (docs/runs.md, \"Resume\")",
               file=sys.stderr)
