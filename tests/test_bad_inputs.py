@@ -222,7 +222,7 @@ def _(c):
     return ["train", "--env", "ant/u", "--set", "action_range=2", "--out", str(c.tmp / "o")]
 
 
-@case("gym-setting-on-maze", 2, "are settings of gym/<id> environments")
+@case("gym-setting-on-maze", 2, "position is a setting of gym/<id> environments")
 def _(c):
     return ["train", "--set", "position=0,1", "--out", str(c.tmp / "o")]
 
@@ -357,7 +357,7 @@ def _(c):
     return ["sweep", "--methods", "diayn", "--envs", "ant/why", "--out", str(c.tmp / "s"), "--no-progress"]
 
 
-@case("sweep-unknown-maze-name", 2, "maze file 'why' does not exist")
+@case("sweep-unknown-maze-name", 2, "unknown environment 'maze/why'. Did you mean maze/y")
 def _(c):
     return ["sweep", "--methods", "diayn", "--envs", "maze/why", "--out", str(c.tmp / "s"), "--no-progress"]
 

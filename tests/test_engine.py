@@ -119,8 +119,8 @@ def test_efficient_random_walk_queues_arrival_states_of_converged_skills():
     assert int(state.env_steps[0]) - steps_before == episodes * (50 + 10)
     assert int(state.guide.queue.valid[0].sum()) == min(queued_before + episodes * 10, cfg.walk_queue)
     traced = []  # the guide search, counted where it is traced into a compiled program
-    search_points = engine.loop.guide_search_points
-    engine.loop.guide_search_points = lambda *args: traced.append(1) or search_points(*args)
+    search_points = engine.pieces.guidance.search_points
+    engine.pieces.guidance.search_points = lambda *args: traced.append(1) or search_points(*args)
     # growth takes the guide from the queue: no search steps, and no search compiled in
     state, info = engine.grow(state, BOTH, KEYS)
     assert int(info["search_steps"][0]) == 0 and not traced
@@ -140,7 +140,7 @@ def test_guide_search_points(walk_fraction):
     """With R = 0 the candidates are the skills' terminal states (the 'w/o random walk' ablation)."""
     engine, cfg = engine_for(walk_fraction=walk_fraction)
     state = jax.tree.map(lambda x: x[0], started(engine))
-    points, skill_of, valid = engine.loop.guide_search_points(state, jax.random.PRNGKey(0))
+    points, skill_of, valid = engine.pieces.guidance.search_points(state, jax.random.PRNGKey(0))
     per_rollout = max(int(round(walk_fraction * 50)), 1)
     assert points.shape == (cfg.max_skills * cfg.walk_repeats * per_rollout, 2)
     assert int(valid.sum()) == 4 * cfg.walk_repeats * per_rollout

@@ -158,7 +158,7 @@ def test_setting_texts_parse():
     (lambda: envs.make("gym/Pendulum-v1", position="0,7"), "3 entries"),
     (lambda: envs.make("gym/Pendulum-v1", coverage_range="-1,1,-1,1"), "2-D position"),
     (lambda: envs.make("gym/Pendulum-v1", env_kwargs='{"no_such_argument": 1}'), "refused env_kwargs"),
-    (lambda: envs.make("maze/y", position="0,1"), "settings of gym/<id>"),
+    (lambda: envs.make("maze/y", position="0,1"), "position is a setting of gym/<id> environments"),
     (lambda: envs.make("gym/no_such_module:Line-v0"), "cannot import 'no_such_module'"),
 ])
 def test_bad_environments_are_refused_with_the_way_out(make, message):

@@ -114,3 +114,43 @@ def test_unknown_env_names():
         discodance.envs.make("cartpole")
     with pytest.raises(ConfigError, match="does not exist"):
         discodance.envs.make("maze/no/such/map.txt")
+
+
+def test_every_name_belongs_to_one_family_and_its_group_is_the_papers():
+    """Appendix D.3's rows, read off the family records: budget and the baselines' skill count."""
+    from discodance import envs
+    expected = {"maze/y": ("easy", 2_000_000, 50), "numpy-maze/s": ("easy", 2_000_000, 50),
+                "maze/bottleneck": ("hard", 5_000_000, 70), "ant/pi": ("ant", 5_000_000, 100),
+                "dmc/quadruped_walk": ("dmc", 2_000_000, 100), "gym/Pendulum-v1": ("gym", 1_000_000, 50)}
+    for name, (level, budget, skills) in expected.items():
+        group = envs.group_of(name)
+        assert (envs.maze_level(name), group.budget, group.fixed_skills) == (level, budget, skills), name
+    assert envs.group_of("ant/u").agent["hidden_dim"] == 1024 and envs.group_of("maze/w").agent["hidden_dim"] == 128
+    prefixes = [name.partition("/")[0] for name in envs.known_envs()]
+    assert set(prefixes) == set(envs.FAMILIES) - {"gym"}  # (Gymnasium's ids are open-ended)
+    assert envs.tasks_of("dmc/cheetah_run") == ("cheetah_run", "cheetah_run_backward", "cheetah_flip",
+                                                "cheetah_flip_backward")
+    assert envs.tasks_of("ant/u") == ("goal",) and envs.tasks_of("maze/y") == ()
+    assert envs.task_env("dmc/cheetah_run", "cheetah_flip") == "dmc/cheetah_flip"
+    assert envs.task_env("ant/pi", "goal") == "ant/pi"
+    assert envs.family_of("dmc/cheetah_run")[0].finetune_steps == 100_000
+    assert envs.family_of("ant/u")[0].finetune_steps == 1_000_000
+
+
+def test_a_name_no_family_claims_is_refused_not_given_another_familys_presets():
+    from discodance.presets import resolve
+    with pytest.raises(ConfigError, match="unknown environment 'mze/y'. Did you mean maze/y"):
+        resolve("mze/y", "diayn", {})
+    with pytest.raises(ConfigError, match="unknown environment 'ant/uu'. Did you mean ant/u"):
+        discodance.envs.check_name("ant/uu")
+    with pytest.raises(ConfigError, match="ant_gear is a setting of ant/<id> environments; maze/y has its own"):
+        discodance.envs.make("maze/y", ant_gear=30.0)
+
+
+def test_optional_capabilities_are_declared_with_their_defaults():
+    """A capability an environment does not have reads as the declared default, not a missing attribute."""
+    maze = discodance.envs.make("maze/y")
+    assert (maze.can_terminate, maze.rewarded, maze.sim) == (False, False, None) and len(maze.walls) > 0
+    host = discodance.envs.make("numpy-maze/y")
+    assert (host.can_terminate, host.rewarded, host.sim.model, host.sim.goal_distance) == (False, False, None, None)
+    assert host.walls is host.sim.walls and np.array_equal(np.asarray(host.walls), np.asarray(maze.walls))

@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 
 from discodance import sweep
-from discodance.cli import build_parser, main, panel_groups
+from discodance.cli import build_parser, main
+from discodance.report import panel_groups
 from discodance.core import rundir
 from discodance.core.errors import ConfigError
 from discodance.eval import tables

@@ -227,10 +227,10 @@ class Skills:
             skills = (self.skills[:10] if self.discrete else
                       [self.sample_skill(k) for k in range(10)])
         steps = steps or self._pieces.T
-        sim = getattr(self.env, "sim", None)
-        if hasattr(sim, "model"):  # MuJoCo: the Ant mazes, DMC
+        sim = self.env.sim
+        if sim is not None and sim.model is not None:  # MuJoCo: the Ant mazes, DMC
             video = frames.skill_video(sim, self.actor, np.asarray(skills), steps, every, seed=seed)
-        elif hasattr(sim, "rendering_env"):  # a Gymnasium environment
+        elif sim is not None and sim.rendering_env is not None:  # a Gymnasium environment
             env = sim.rendering_env()
             low, high = sim._lo, sim._hi
             to_box = lambda o, z: low + (self.act(o, z) / self._pieces.r + 1.0) / 2.0 * (high - low)  # noqa: E731

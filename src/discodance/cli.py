@@ -11,7 +11,7 @@ from pathlib import Path
 
 from discodance.core import rundir
 from discodance.core.errors import EXIT_INTERRUPTED, ConfigError, DiscoDanceError, RunInterrupted
-from discodance.core.rundir import CONFIG, COVERAGE, COVERAGE_FIGURE, EVAL, SELECTION, SWEEP, os_error, read_table
+from discodance.core.rundir import CONFIG, EVAL, SELECTION, SWEEP, os_error
 
 _TRAIN_DEFAULTS = {"env": "maze/bottleneck", "method": "disco-dance"}
 
@@ -81,9 +81,8 @@ def cmd_train(args) -> int:
             print(f"{name} = {value!r}  [{origin[name]}]\n    {docs.get(name, '')}")
         return 0
     if args.list_envs:
-        from discodance.envs import known_envs
-        print("\n".join(known_envs() + ["maze/<path to a map file>", "numpy-maze/<path to a map file>",
-                                       "gym/<any Gymnasium id, or module:id> (docs/environments.md)"]))
+        from discodance.envs import known_envs, patterns
+        print("\n".join(known_envs() + patterns()) + "\n(docs/environments.md)")
         return 0
     if args.resume:
         _check_resume_flags(args)
@@ -142,8 +141,9 @@ def _train_and_report(trainer, args) -> int:
         print("this run already reached its budget", file=sys.stderr)
     summary = trainer.train(progress=not args.no_progress)
     _print_summary(summary)
-    from discodance.training.trainer import load_rollouts, write_figures
-    figures = write_figures(trainer.run, load_rollouts(trainer.run), trainer.run.dir)
+    from discodance.report import run_figures
+    from discodance.training.trainer import load_rollouts
+    figures = run_figures(trainer.run, load_rollouts(trainer.run), trainer.run.dir)
     print(f"wrote {trainer.run.dir / EVAL}, " + ", ".join(str(f) for f in figures))
     return 0
 
@@ -272,19 +272,21 @@ def _check_out_folder(out) -> None:
 
 
 def cmd_plot(args) -> int:
-    from discodance.eval import plots
-    from discodance.training.trainer import load_rollouts, open_run, write_figures
+    from discodance import report
+    from discodance.training.trainer import load_rollouts, open_run
 
     _check_out_folder(args.out)
     for d in args.run_dirs:
         if not Path(d).is_dir():
             raise DiscoDanceError(f"{d} is not a folder: give run directories, or a sweep's or finetuning's folder")
 
-    if len(args.run_dirs) == 1 and not (args.run_dirs[0] / CONFIG).exists() and _plot_finetuning(
-            args.run_dirs[0], Path(args.out or args.run_dirs[0])):
-        return 0
+    if len(args.run_dirs) == 1 and not (args.run_dirs[0] / CONFIG).exists():
+        finetuning = report.finetune_figures(args.run_dirs[0], Path(args.out or args.run_dirs[0]))
+        if finetuning is not None:
+            print("wrote " + ", ".join(str(path) for path in finetuning))
+            return 0
     if len(args.run_dirs) == 1 and (args.run_dirs[0] / SWEEP).exists():
-        for path in plot_sweep(args.run_dirs[0], Path(args.out or args.run_dirs[0])):
+        for path in report.sweep_figures(args.run_dirs[0], Path(args.out or args.run_dirs[0])):
             print(f"wrote {path}")
         return 0
     folder = args.run_dirs[0]
@@ -300,17 +302,10 @@ def cmd_plot(args) -> int:
         raise DiscoDanceError("comparing several runs needs --out FOLDER for the joint coverage curve")
     for run in runs:
         out = Path(args.out or run.dir) if len(runs) == 1 else run.dir
-        for path in write_figures(run, load_rollouts(run), out):
+        for path in report.run_figures(run, load_rollouts(run), out):
             print(f"wrote {path}")
     if len(runs) > 1:
-        from discodance.presets import run_label
-
-        names = [run_label(r.cfg.to_dict()) for r in runs]
-        labels = [n if names.count(n) == 1 else f"{n} ({r.dir})" for n, r in zip(names, runs)]
-        curves = {label: read_table(r.dir / COVERAGE) for label, r in zip(labels, runs)}
-        path = plots.compare_coverage(curves, Path(args.out) / COVERAGE_FIGURE,
-                                      title=f"state coverage on {runs[0].cfg.env} (mean ± std over seeds)")
-        print(f"wrote {path}")
+        print(f"wrote {report.compare_figure(runs, Path(args.out))}")
     return 0
 
 
@@ -322,137 +317,6 @@ def _refuse_finetuning(run_dir: Path, command: str) -> None:
                               f"(`discodance train --resume {run_dir}` continues it); `discodance {command}` is for "
                               f"pretraining runs, and `discodance table` / `plot` on the folder above it draws "
                               f"the finetuning tables and figures")
-
-
-def _plot_finetuning(folder: Path, out: Path) -> bool:
-    """The finetuning figures of the runs under ``folder``: the aggregates and performance
-    profiles of the DMC tasks, the goal-reaching curves of the Ant mazes; False if it has none."""
-    from discodance.eval import downstream
-
-    cells = downstream.collect(folder)
-    if not cells:
-        return False
-    out.mkdir(parents=True, exist_ok=True)
-    matrices = downstream.score_matrices(cells)
-    if matrices:
-        path = downstream.aggregate_figure(matrices, out / "finetune-profiles.png")
-        print(f"wrote {path}, {path.with_name(path.stem + '-aggregates.png')}")
-    curves = downstream.goal_curves(folder)
-    if curves:
-        print(f"wrote {downstream.goal_figure(curves, out / 'goal-reaching.png')}")
-    return True
-
-
-def finetune_tables(folder: Path) -> str | None:
-    """The finetuning tables of the runs under ``folder`` as markdown, or None if it has none."""
-    from discodance.eval import downstream
-
-    cells = downstream.collect(folder)
-    if not cells:
-        return None
-    parts = []
-    table = downstream.e2_table(cells)
-    if table:
-        parts += ["Appendix E.2: returns after finetuning (ours: mean ± std [seeds] of the policy mean's final "
-                  "return; paper: 15 seeds, 100k frames after 2M of pretraining)", table]
-        agg = downstream.aggregates_table(downstream.score_matrices(cells))
-        if agg:
-            parts += ["Aggregates over the tasks every row has (rliable, returns / 1,000, stratified-bootstrap 95% "
-                      "intervals)", agg]
-    goal = downstream.goal_table(downstream.goal_curves(folder))
-    if goal:
-        parts += ["Ant goal reaching: seeds whose evaluation came within success_radius of the goal", goal]
-    return "\n\n".join(parts)
-
-
-def plot_sweep(sweep_dir: Path, out: Path) -> list[Path]:
-    """Per maze, every method's coverage curve on one axis, and every method's skills side by
-    side (its lowest seed that can be drawn): on Bottleneck, the paper's Figure 4."""
-    from discodance.eval import plots
-    from discodance.eval.summary import skip_broken
-    from discodance.sweep import sweep_runs
-
-    out.mkdir(parents=True, exist_ok=True)
-    runs = sweep_runs(sweep_dir)
-    written = []
-    for env in dict.fromkeys(run["env"] for run in runs):
-        name = env.replace("/", "-").replace(".", "_")
-        here = [run for run in runs if run["env"] == env]
-        labels, curves = {}, {}
-        for run in here:
-            try:  # a broken run is named and left out; the others are drawn
-                labels[run["path"]] = _run_label(sweep_dir / run["path"], run["method"])
-                rows = read_table(sweep_dir / run["path"] / COVERAGE)
-            except (DiscoDanceError, KeyError, TypeError, ValueError) as err:
-                skip_broken(sweep_dir / run["path"], err)
-                continue
-            curves.setdefault(labels[run["path"]], []).extend(rows)
-        here = [run for run in here if run["path"] in labels]
-        written.append(plots.compare_coverage(curves, out / f"coverage-{name}.png",
-                                              title=f"state coverage on {env} (mean ± std over seeds)"))
-        panels = []
-        for group in panel_groups(here, lambda run: labels[run["path"]]):
-            panel = _first_skills_panel(sweep_dir, group)
-            if panel:
-                panels.append(panel)
-        if panels:
-            written.append(plots.panels_figure(panels, out / f"skills-{name}.png",
-                                               f"skills of every method on {env} (lowest seed drawn; guide in bold red)"))
-    return written
-
-
-def panel_groups(runs: list[dict], label) -> list[list[dict]]:
-    """The candidate runs of each skills panel: one group per ``label(run)``, in sweep order,
-    its runs by first seed. A panel draws its group's first drawable run, so a later run of
-    another seed stands in for one made before rollouts were kept."""
-    groups: dict[str, list[dict]] = {}
-    for run in runs:
-        groups.setdefault(label(run), []).append(run)
-    return [sorted(group, key=lambda run: run["first_seed"]) for group in groups.values()]
-
-
-def _run_label(run_dir: Path, method: str) -> str:
-    """The run's name in a figure, as in the tables (``presets.run_label``); ``method`` until
-    the run has written its configuration."""
-    from discodance.presets import run_label
-
-    config = run_dir / CONFIG
-    return run_label(rundir.read_json(config)) if config.exists() else method
-
-
-def _first_skills_panel(sweep_dir: Path, group: list[dict]):
-    """The panel of the group's lowest seed that can be drawn; if none can, say why of each."""
-    reasons = []
-    for run in group:
-        try:
-            panel = _skills_panel(sweep_dir / run["path"])
-        except DiscoDanceError as err:
-            reasons.append(err)
-            continue
-        if panel:
-            return panel
-    for reason in reasons:
-        print(f"left out of the skills figure: {reason}", file=sys.stderr)
-    return None
-
-
-def _skills_panel(run_dir: Path):
-    """(env, positions, active, guide, title) of a run's first seed, or None if it has not
-    been evaluated; CheckpointError if it has neither rollouts nor a checkpoint to draw from."""
-    from discodance.eval.paper import NAMES
-    from discodance.presets import describe_settings, settings_changed
-    from discodance.training.trainer import load_rollouts, open_run
-
-    if not (run_dir / EVAL).exists():
-        return None
-    opened = open_run(run_dir)
-    rollouts = load_rollouts(opened)
-    changed = describe_settings(settings_changed(opened.cfg.to_dict()))
-    label = " ".join(filter(None, [NAMES.get(opened.cfg.method, opened.cfg.method),
-                                   f"({opened.cfg.variant})" if opened.cfg.variant else "",
-                                   f"({changed})" if changed else ""]))
-    return (opened.env, rollouts["positions"][0], rollouts["active"][0], int(rollouts["guides"][0]),
-            f"{label}, seed {opened.cfg.seed}: {rollouts['coverage'][0]:.1f}%")
 
 
 def cmd_sweep(args) -> int:
@@ -478,6 +342,7 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_table(args) -> int:
+    from discodance import report
     from discodance.eval import tables
 
     if args.at is not None and args.at < 1:
@@ -487,7 +352,7 @@ def cmd_table(args) -> int:
     _check_out_folder(args.out)
     cells = tables.collect(args.sweep_dir, at=args.at)
     mean_cells = tables.collect(args.sweep_dir, at=args.at, actions="policy-mean")
-    finetuning = finetune_tables(args.sweep_dir)
+    finetuning = report.finetune_tables(args.sweep_dir)
     if finetuning:
         out = Path(args.out or args.sweep_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -498,32 +363,10 @@ def cmd_table(args) -> int:
     if not cells and not mean_cells:
         found = "no evaluations (coverage.csv) below it" if args.at else "no finished runs (no eval.json below it)"
         raise DiscoDanceError(f"{args.sweep_dir} holds {found}")
+    printed, written = report.coverage_tables(cells, mean_cells, Path(args.out or args.sweep_dir), args.at)
+    for text in printed:
+        print(text)
     out = Path(args.out or args.sweep_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, make, title in (("table1", tables.table1, "Table 1(a): state coverage on the 2D mazes"),
-                              ("table2", tables.table2, "Table 2: DISCO-DANCE's components on Bottleneck"),
-                              ("table1b", tables.table1b, "Table 1(b): state coverage on the Ant mazes"),
-                              ("table3", tables.table3, "Table 3: r_skill with and without the guide on Ant Π"),
-                              ("others", tables.others, "Runs neither paper table shows (variants, changed "
-                                                        "settings, other mazes)")):
-        table = make(cells, mean_cells=mean_cells)
-        if table is None:
-            (out / f"{name}.md").unlink(missing_ok=True)  # a stale one from an earlier run
-            (out / f"{name}.tex").unlink(missing_ok=True)
-            continue
-        markdown = table + "\n\n" + tables.note(args.at) + "\n"
-        (out / f"{name}.md").write_text(markdown)
-        (out / f"{name}.tex").write_text(make(cells, latex=True, mean_cells=mean_cells) + "\n")
-        print(f"{title}\n\n{markdown}")
-        written += [f"{name}.md", f"{name}.tex"]
-    gaps = tables.gaps_table(tables.paper_gaps(cells, mean_cells))
-    (out / "gaps.md").unlink(missing_ok=True)
-    if gaps:
-        markdown = f"{gaps}\n\n{tables.GAPS_NOTE}\n"
-        (out / "gaps.md").write_text(markdown)
-        print(f"Cells more than one of the paper's standard deviations from its mean\n\n{markdown}")
-        written.append("gaps.md")
     print(f"wrote {out}/" + ", ".join(written))
     return 0
 

@@ -43,9 +43,19 @@ class Env(Protocol):
     action_range: float
     episode_length: int
     pure_jax: bool  # False: stepped on the host (envs/host.py)
-    # (a host-stepped environment may also say ``can_terminate``: its states carry ``terminal`` and
-    # ``ended``, and the training loop stores terminal transitions as such and nothing after them)
     extent: tuple[tuple[float, float], tuple[float, float]]
+
+    # Optional capabilities, with the value of an environment that does not have them (an
+    # environment subclassing ``Env`` inherits these; the package reads them as attributes):
+    can_terminate: bool = False
+    """A host-stepped environment whose episodes can end early: its states carry ``terminal`` and
+    ``ended``, and the training loop stores terminal transitions as such and nothing after them."""
+    rewarded: bool = False
+    """Each step carries a task's reward (finetuning)."""
+    walls: tuple = ()
+    """Wall segments ((x0, y0), (x1, y1)) the figures draw (the 2D mazes, the Ant mazes)."""
+    sim = None
+    """A host-stepped environment's simulator (envs/host.py: ``HostSimulator``)."""
 
     def reset(self, key: jax.Array) -> EnvState: ...
 
@@ -60,13 +70,28 @@ class Env(Protocol):
         ...
 
 
+def select(flag, new, old):
+    """``new`` where ``flag`` holds, else ``old``, leaf by leaf (a seed past its budget, a step
+    that does not move, a growth that does not happen keep their old state)."""
+    return jax.tree.map(lambda n, o: jax.numpy.where(flag, n, o), new, old)
+
+
 def step_or_hold(env, state, action, move):
     """``env.step(state, action)`` where ``move`` holds, else ``state`` unchanged. A host-stepped
     environment is told which rows to hold (a Gymnasium environment cannot step and go back)."""
     if env.pure_jax:
-        moved = env.step(state, action)
-        return jax.tree.map(lambda n, o: jax.numpy.where(move, n, o), moved, state)
+        return select(move, env.step(state, action), state)
     return env.step(state, action, move)
+
+
+# The evaluation protocols every evaluation runs, with the same resets (docs/coverage.md): each
+# skill's actions sampled from its policy, or the policy's mean (name -> deterministic).
+ACTIONS = {"sampled": False, "policy-mean": True}
+
+
+def actions_name(deterministic) -> str:
+    """The protocol's name of an evaluation with (``deterministic``) or without the policy mean."""
+    return "policy-mean" if deterministic else "sampled"
 
 
 # The replay column of environments that can terminate (``can_terminate``): the transition ends

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from discodance.core.extras import need
+from discodance.envs.host import HostSimulator
 
 EPISODE_LENGTH = 400
 FRAME_SKIP = 5
@@ -141,7 +142,7 @@ def near_wall(spec: AntMazeSpec, x: float, y: float, margin: float = WALL_MARGIN
     return any(abs(x - cx) < hx + margin and abs(y - cy) < hy + margin for (cx, cy), (hx, hy), _ in spec.walls)
 
 
-class AntMaze:
+class AntMaze(HostSimulator):
     """A ``HostSimulator`` (envs/host.py): the ant in one of ``MAZES``, batched by ``mujoco.rollout``."""
 
     obs_dim = 31

@@ -37,6 +37,7 @@ import re
 import numpy as np
 
 from discodance.core.extras import need
+from discodance.envs.host import HostSimulator
 
 # Off-screen rendering (eval/frames.py) through EGL unless the user chose a backend: MuJoCo and
 # dm_control fix theirs when first imported, and would otherwise look for a display.
@@ -87,7 +88,7 @@ def _physics_and_task(domain: str):
     return quadruped.Physics.from_xml_string(xml, common.ASSETS), quadruped.Move(quadruped._WALK_SPEED, random=0)
 
 
-class DmcSim:
+class DmcSim(HostSimulator):
     """A ``HostSimulator`` (envs/host.py) of one DMC task's domain."""
 
     def __init__(self, task: str, name: str, episode_length: int | None = None, rewarded: bool = False):

@@ -42,6 +42,7 @@ import numpy as np
 
 from discodance.core.errors import ConfigError
 from discodance.core.extras import need
+from discodance.envs.host import HostSimulator
 
 PREFIX = "gym/"
 # The modules a ``gym/<module>:<id>`` name may import in this process: those its user named, on
@@ -144,7 +145,7 @@ class _Pool:
     generation: np.ndarray
 
 
-class GymSim:
+class GymSim(HostSimulator):
     """A ``HostSimulator`` (envs/host.py) of Gymnasium environments made by ``make_one``."""
 
     can_terminate = True
@@ -198,8 +199,8 @@ class GymSim:
             else:
                 self.range_source = "observed"
         elif coverage_range is not None:
-            raise ConfigError(f"coverage_range needs a 2-D position: set position to two observation indices "
-                              f"(e.g. position=0,1)")
+            raise ConfigError("coverage_range needs a 2-D position: set position to two observation indices "
+                              "(e.g. position=0,1)")
 
     def _position_dim(self) -> int:
         if self.position_indices is not None:

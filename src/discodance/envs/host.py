@@ -21,6 +21,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from discodance.core.types import Env
+
 
 class HostSimulator(Protocol):
     """What a host simulator provides; every call is batched over a leading axis B."""
@@ -53,8 +55,27 @@ class HostSimulator(Protocol):
         """(bins, bins) bool: the buckets over ``extent`` that coverage counts."""
         ...
 
-    # A simulator with a task reward (finetuning, docs/finetuning.md) also has ``rewarded = True``
-    # and ``reward(states) -> (B,)``: the reward of the step that led to each state (0 after a reset).
+    # Optional capabilities, with the value of a simulator that does not have them (a simulator
+    # subclassing ``HostSimulator`` inherits these; the package reads them as attributes):
+    can_terminate: bool = False
+    """Episodes can end early (Gymnasium's): ``step`` also reports terminations."""
+    rewarded: bool = False
+    """A task reward (finetuning, docs/finetuning.md): ``reward(states) -> (B,)``, the reward of the
+    step that led to each state (0 after a reset)."""
+    walls: tuple = ()
+    """Wall segments ((x0, y0), (x1, y1)) the figures draw."""
+    layout = None
+    """The maze layout (a 2D maze stepped on the host)."""
+    model = None
+    """The MuJoCo model (the Ant mazes, DMC): rendered frames and videos."""
+    domain: str = ""
+    """DMC's domain (its camera)."""
+    range_source = None
+    """Where a Gymnasium environment's coverage range comes from (docs/coverage.md)."""
+    goal_distance = None
+    """The Ant mazes: ``goal_distance(xy) -> shortest-path distance to the goal``."""
+    rendering_env = None
+    """A Gymnasium environment: ``rendering_env()`` makes one that renders frames."""
 
 
 class HostState(NamedTuple):
@@ -78,7 +99,7 @@ def _unpack(bits: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(bits, np.uint32).view(np.float64)
 
 
-class HostEnv:
+class HostEnv(Env):
     """A ``HostSimulator`` as an ``Env``: jit- and vmap-able, stepped on the host."""
 
     pure_jax = False
@@ -88,12 +109,10 @@ class HostEnv:
         self.name, self.obs_dim, self.action_dim = sim.name, sim.obs_dim, sim.action_dim
         self.action_range, self.episode_length, self.extent = sim.action_range, sim.episode_length, sim.extent
         self.coverage_buckets = sim.coverage_buckets
-        for attr in ("layout", "walls"):  # what the figures draw, where the simulator has it
-            if hasattr(sim, attr):
-                setattr(self, attr, getattr(sim, attr))
-        self.can_terminate = bool(getattr(sim, "can_terminate", False))
-        # a simulator with a task (finetuning) rewards each step: ``sim.reward(states)`` after it
-        self.rewarded = bool(getattr(sim, "rewarded", False))
+        # what the figures draw and what the training loop needs to know (HostSimulator's optional
+        # capabilities): a simulator with a task (finetuning) rewards each step, ``sim.reward(states)``
+        self.layout, self.walls = sim.layout, sim.walls
+        self.can_terminate, self.rewarded = bool(sim.can_terminate), bool(sim.rewarded)
         self._out = (jax.ShapeDtypeStruct((2 * sim.state_dim,), jnp.uint32),
                      jax.ShapeDtypeStruct((sim.obs_dim,), jnp.float32),
                      jax.ShapeDtypeStruct((2,), jnp.bool_),

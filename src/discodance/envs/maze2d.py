@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from discodance.core.types import EnvState
+from discodance.core.types import Env, EnvState
 from discodance.envs.layouts import MazeLayout
 
 MAX_DEPTH = 3
@@ -160,7 +160,7 @@ def move(p, a, backoff, tables: WallTables):
     return move_with_path(p, a, backoff, tables)[0]
 
 
-class Maze2D:
+class Maze2D(Env):
     """A 2D maze environment; ``discodance.envs.make("maze/bottleneck")`` builds one.
 
     Attributes: ``walls`` (n, 2, 2) unit wall segments; ``extent`` ((xmin, xmax),

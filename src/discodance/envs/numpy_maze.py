@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from discodance.envs.host import HostSimulator
 from discodance.envs.layouts import MazeLayout
 from discodance.envs.maze2d import BACKOFF_MAX, BACKOFF_MIN, MAX_DEPTH, START_PROBE, TIE_TOLERANCE
 
@@ -90,7 +91,7 @@ def move(p, a, backoff, walls: Walls):
     return p
 
 
-class NumpyMaze:
+class NumpyMaze(HostSimulator):
     """A maze as a ``HostSimulator``: the state is (x, y), the observation too."""
 
     obs_dim = 2

@@ -15,6 +15,7 @@ import numpy as np
 from discodance.core.errors import DiscoDanceError
 from discodance.core.extras import need
 from discodance.core.rundir import CONFIG, EVAL, RETURNS, read_json, read_table
+from discodance.core.types import actions_name
 from discodance.eval.summary import skip_broken
 
 # Appendix E.2: returns after 100k finetuning frames, mean and std over 15 seeds.
@@ -100,7 +101,7 @@ def e2_table(cells) -> str | None:
             paper = dict(zip(TASKS, PAPER_E2[label]))
             pmeans = [paper[t][0] for t in tasks]
             pquad = [paper[t][0] / EXPERT[t] for t in tasks if t in EXPERT]
-            lines.append(f"| paper | " + " | ".join(f"{paper[t][0]:.1f} ± {paper[t][1]:.1f}" for t in tasks) +
+            lines.append("| paper | " + " | ".join(f"{paper[t][0]:.1f} ± {paper[t][1]:.1f}" for t in tasks) +
                          f" | {np.mean(pmeans):.1f} | " + (f"{np.mean(pquad):.2f}" if pquad else "–") + " |")
     return "\n".join(lines)
 
@@ -165,7 +166,7 @@ def goal_curves(folder: Path) -> dict[tuple[str, str], tuple[np.ndarray, np.ndar
     for run_dir, config, summary in finetune_runs(folder):
         if config["task"] != "goal":
             continue
-        protocol = "policy-mean" if config.get("eval_deterministic") else "sampled"
+        protocol = actions_name(config.get("eval_deterministic"))
         first = dict(zip(summary["seeds"], summary["protocols"][protocol]["reached_at"]))
         steps = sorted({int(r["env_steps"]) for r in read_table(run_dir / RETURNS)})
         entry = curves.setdefault((label_of(summary), config["env"]), {"first": {}, "steps": set()})

@@ -29,7 +29,7 @@ def _rendered_rollout(sim, actor, skills, steps: int, at, height: int, width: in
     each discrete skill in ``skills`` on the MuJoCo simulator ``sim``."""
     mujoco = need("mujoco")
     skills = jnp.asarray(skills)  # (K,) slots, or (K, d) continuous skills
-    camera = CAMERAS.get(getattr(sim, "domain", ""), -1)
+    camera = CAMERAS.get(sim.domain, -1)
     renderer = mujoco.Renderer(sim.model, height, width)
     data = mujoco.MjData(sim.model)
     kind = mujoco.mjtState.mjSTATE_FULLPHYSICS

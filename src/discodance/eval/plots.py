@@ -17,7 +17,7 @@ GUIDE_COLOR = "#d62728"
 
 
 def draw_walls(ax, env) -> None:
-    for (x0, y0), (x1, y1) in getattr(env, "walls", ()):  # (a Gymnasium environment's plane has none)
+    for (x0, y0), (x1, y1) in env.walls:  # (a Gymnasium environment's plane has none)
         ax.plot([x0, x1], [y0, y1], color="black", lw=2.0, solid_capstyle="round", zorder=3)
     (xmin, xmax), (ymin, ymax) = env.extent
     ax.set_xlim(xmin - 0.1, xmax + 0.1)

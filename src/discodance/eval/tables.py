@@ -19,9 +19,11 @@ from typing import NamedTuple
 
 from discodance.core.errors import DiscoDanceError
 from discodance.core.rundir import CONFIG, COVERAGE, EVAL, read_json
+from discodance.core.types import actions_name
 from discodance.eval import paper, stats
 from discodance.eval.summary import at_budget, evaluations, mean_std, skip_broken
-from discodance.config import flatten, migrate
+from discodance import methods
+from discodance.config import Config, flatten, migrate
 from discodance.presets import run_label
 
 
@@ -117,12 +119,14 @@ def _collect_run(cells: dict, path: Path, at: int | None, actions: str) -> None:
 def own_actions(config: dict) -> str:
     """The protocol of a run's own evaluations (its coverage.csv, its eval.json's top level)."""
     flat = flatten(migrate(config))
-    return "policy-mean" if flat.get("eval_deterministic") else "sampled"
+    return actions_name(flat.get("eval_deterministic"))
 
 
 def horizon_of(config: dict) -> str:
-    """How far a run's evaluation rollouts went: "episode", or UPSIDE's "execution"."""
-    return flatten(migrate(config)).get("upside.eval_horizon", "episode")
+    """How far a run's evaluation rollouts went, as its method says (``Method.eval_horizon``):
+    "episode", or UPSIDE's "execution"."""
+    cfg = Config.from_dict(migrate(config))
+    return methods.get(cfg.method).eval_horizon(cfg)
 
 
 def protocol_coverage(summary: dict, actions: str, horizon: str) -> tuple[list[float] | None, str]:
@@ -132,7 +136,7 @@ def protocol_coverage(summary: dict, actions: str, horizon: str) -> tuple[list[f
     if actions in summary.get("protocols", {}):
         entry = summary["protocols"][actions]
         return entry["coverage"], entry.get("horizon", horizon)
-    own = "policy-mean" if summary.get("deterministic") else "sampled"
+    own = actions_name(summary.get("deterministic"))
     return (summary["coverage"] if own == actions else None), horizon
 
 

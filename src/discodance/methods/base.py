@@ -13,9 +13,8 @@ from __future__ import annotations
 import dataclasses
 
 from discodance.core.errors import ConfigError
-
-# Fixed skill counts of the discrete baselines (Appendix D.3): 50 easy/normal, 70 hard.
-FIXED_SKILLS = {"easy": 50, "hard": 70, "custom": 50, "ant": 100, "dmc": 100, "gym": 50}
+from discodance.envs.families import GROUPS, MAZE_GROUPS
+from discodance.methods.guidance import Guidance, wanted
 
 
 def require(ok: bool, message: str) -> None:
@@ -40,6 +39,7 @@ class Method:
     replay_columns: tuple[str, ...] = ()  # per-transition columns its objective reads (Batch.extra)
     zero_allowed: tuple[str, ...] = ()    # its own int settings for which 0 is a value (else at least 1)
     one_policy_per_skill = True           # a skill is the shared policy at its slot (UPSIDE's runs its ancestors first)
+    protocol_settings: tuple[str, ...] = ()  # its own settings that say how it is evaluated, not what it learns
 
     @property
     def discrete(self) -> bool:
@@ -66,6 +66,11 @@ class Method:
     def objective(self, cfg, feature_dim: int, capacity: int, features):
         """The skill objective, on ``features(obs)`` of dimension ``feature_dim``."""
         raise NotImplementedError
+
+    def guidance(self, pieces):
+        """The skill set's growth and guidance (``methods/guidance.py``) where the config asks for
+        them (``guide``, ``grow``); None: a fixed skill set, or a method whose own loop grows."""
+        return Guidance(pieces) if wanted(pieces.cfg) else None
 
     def make_loop(self, pieces):
         """The method's own episodes, growth and evaluation (``training/engine.py: SkillSetLoop``'s
@@ -99,7 +104,7 @@ class Method:
 
 def fixed_skill_set(level: str) -> dict:
     """A fixed set of skills, sampled uniformly (the paper's baselines)."""
-    n = FIXED_SKILLS[level]
+    n = GROUPS[level].fixed_skills
     return {"skills": n, "max_skills": n, "guide": False, "grow": False, "priority": "uniform"}
 
 
@@ -108,7 +113,6 @@ def fixed_skill_set(level: str) -> dict:
 # is the one that reproduces the paper's Table 1(a) on W and S (results/growth-rule-2M/): the default.
 PAPER_RULE = {"growth_compare": "<", "convergence_test": "mean", "growth_count": "live", "stall_steps": 0}
 RELEASE_RULE = {"growth_compare": "<=", "convergence_test": "any", "growth_count": "frozen", "stall_steps": 250_000}
-MAZE_LEVELS = ("easy", "hard", "custom")
 
 
 def guided_skill_set(level: str) -> dict:
@@ -116,6 +120,6 @@ def guided_skill_set(level: str) -> dict:
     growth rule; from the release's 10 skills on the 2D mazes and DMC (there with the guide
     found by the efficient random walk, App. B, D.3), from the paper's 30 on the Ant mazes and
     any Gymnasium environment."""
-    own = {"skills": 10} if level in MAZE_LEVELS else {"skills": 10, "efficient_walk": True} if level == "dmc" else {}
+    own = {"skills": 10} if level in MAZE_GROUPS else {"skills": 10, "efficient_walk": True} if level == "dmc" else {}
     return {"skills": 30, "max_skills": 100, "guide": True, "grow": True, "priority": "proportional",
             **RELEASE_RULE, **own}

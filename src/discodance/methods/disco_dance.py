@@ -1,9 +1,10 @@
 """DISCO-DANCE (Kim et al., NeurIPS 2023): DIAYN's objective with guidance.
 
-Its parts are settings of the run config (``guide``, ``grow`` and the guidance settings,
-docs/algorithms/disco-dance.md): the guide term is an exploration term
-(``objectives/guide.py``), growth and the guide search run in the skill set's loop
-(``training/engine.py: SkillSetLoop``), so the same parts guide any objective with an accuracy.
+Its guidance is one module, ``methods/guidance.py``: the growth rule, the guide search by random
+walks and a density, the frozen guide policy, apprentices and new skills initialised from the
+guide; the guide reward is an exploration term of the update (``objectives/guide.py``). Its
+settings are the run config's (``guide``, ``grow`` and the guidance section,
+docs/algorithms/disco-dance.md), so the same parts guide any objective with an accuracy.
 """
 
 from discodance.methods.base import Method, guided_skill_set

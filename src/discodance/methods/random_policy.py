@@ -52,6 +52,9 @@ class RandomActions(Method):
     def objective(self, cfg, feature_dim, capacity, features):
         return Diayn(feature_dim, capacity, cfg.hidden_dim, cfg.lr, features)
 
+    def guidance(self, pieces):
+        return None  # (its own loop grows what it grows)
+
     def make_loop(self, pieces):
         return RandomActionsLoop(pieces)
 

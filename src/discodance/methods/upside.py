@@ -25,7 +25,7 @@ import jax
 import jax.numpy as jnp
 
 from discodance.agents.sac import act
-from discodance.core.types import step_or_hold
+from discodance.core.types import select, step_or_hold
 from discodance.methods.base import Method, require
 from discodance.objectives.upside import DIFFUSING, Upside
 from discodance.skills import skillset as sk
@@ -236,8 +236,7 @@ class UpsideLoop:
         steps = n_ancestors * self.directed + self.segment_length
         learned = (agent, objective, skills, state.env_steps + steps, state.updates + n_updates, state.episodes + 1)
         before = (state.agent, state.objective, state.skills, state.env_steps, state.updates, state.episodes)
-        agent, objective, skills, env_steps, updates, episodes = jax.tree.map(
-            lambda n, o: jnp.where(live, n, o), learned, before)
+        agent, objective, skills, env_steps, updates, episodes = select(live, learned, before)
         sums = jax.tree.map(lambda v: v * live, sums)
         return state._replace(agent=agent, objective=objective, skills=skills, replay=replay, key=key,
                               env_steps=env_steps, updates=updates, episodes=episodes), (sums, n_updates * live)
@@ -282,8 +281,7 @@ class UpsideLoop:
                                        size=jnp.where(finalised, 0, state.replay.size))
         expanded = jnp.where(decision == FINALISE, parent, tree.group_parent)
         grown = (agent, skills, tree, replay)
-        agent, skills, tree, replay = jax.tree.map(lambda n, o: jnp.where(need, n, o), grown,
-                                                   (state.agent, state.skills, state.method_state, state.replay))
+        agent, skills, tree, replay = select(need, grown, (state.agent, state.skills, state.method_state, state.replay))
         return (state._replace(agent=agent, skills=skills, method_state=tree, replay=replay),
                 {"guide": expanded, "search_steps": 0 * need})
 
@@ -364,8 +362,7 @@ class UpsideTaskLoop(UpsideLoop):
             n_live=p.T - n_ancestors * self.directed)
         learned = (agent, objective, state.env_steps + p.T, state.updates + n_updates, state.episodes + 1)
         before = (state.agent, state.objective, state.env_steps, state.updates, state.episodes)
-        agent, objective, env_steps, updates, episodes = jax.tree.map(lambda n, o: jnp.where(live, n, o),
-                                                                      learned, before)
+        agent, objective, env_steps, updates, episodes = select(live, learned, before)
         sums = jax.tree.map(lambda v: v * live, sums)
         return state._replace(agent=agent, objective=objective, replay=replay, key=key, env_steps=env_steps,
                               updates=updates, episodes=episodes), (sums, n_updates * live)
@@ -446,6 +443,9 @@ class UpsideMethod(Method):
     def objective(self, cfg, feature_dim, capacity, features):
         return Upside(feature_dim, capacity, cfg.hidden_dim, cfg.lr, features)
 
+    def guidance(self, pieces):
+        return None  # (its own loop grows what it grows)
+
     def make_loop(self, pieces):
         return UpsideLoop(pieces)
 
@@ -463,6 +463,8 @@ class UpsideMethod(Method):
         actor = jax.tree.map(lambda f, a: jnp.where(frozen.reshape((-1,) + (1,) * (a.ndim - 1)), f, a),
                              own, state.agent.actor)
         return state._replace(agent=state.agent._replace(actor=actor))
+
+    protocol_settings = ("eval_horizon",)
 
     def eval_horizon(self, cfg):
         return cfg.own.eval_horizon

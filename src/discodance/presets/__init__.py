@@ -11,34 +11,16 @@ import difflib
 from discodance import methods
 from discodance.config import Config, build, check_keys, defaults, flatten, migrate
 from discodance.core.errors import ConfigError
-from discodance.envs import maze_level
+from discodance.envs import group_of, maze_level
 from discodance.methods.base import PAPER_RULE, RELEASE_RULE
-
-# Pretraining budget per environment group (Appendix D.3): 2M frames easy/normal and DMC, 5M hard and Ant.
-BUDGET = {"easy": 2_000_000, "hard": 5_000_000, "custom": 2_000_000, "ant": 5_000_000, "dmc": 2_000_000,
-          "gym": 1_000_000}
-# The SAC settings per group (Appendix D.3): the 2D mazes'; the Ant mazes' (width 1,024, batch 512, a 1M
-# replay, entropy coefficient 0.6 as the paper gives for DISCO-DANCE there; the baselines share the
-# agent's settings); DMC's (width 1,024, batch 1,024, a 1M replay, entropy coefficient 0.2).
-AGENT = {"2d": {"hidden_dim": 128, "batch_size": 64, "entropy_coef": 0.2, "lr": 3e-4, "discount": 0.99},
-         "ant": {"hidden_dim": 1024, "batch_size": 512, "entropy_coef": 0.6, "lr": 3e-4, "discount": 0.99,
-                 "replay_size": 1_000_000},
-         "dmc": {"hidden_dim": 1024, "batch_size": 1024, "entropy_coef": 0.2, "lr": 3e-4, "discount": 0.99,
-                 "replay_size": 1_000_000,
-                 # no coverage to follow: one evaluation at the end (its rollouts, for the figure)
-                 "eval_every": 2_000_000, "eval_episodes": 1},
-         # any Gymnasium environment (not in the paper): a mid-sized SAC, as common for MuJoCo tasks
-         "gym": {"hidden_dim": 256, "batch_size": 256, "entropy_coef": 0.2, "lr": 3e-4, "discount": 0.99,
-                 "replay_size": 1_000_000}}
-
 
 def paper_preset(method: str, env: str) -> dict:
     """The settings the paper uses for ``method`` on ``env``, by command-line name: the shared
     ones, then the method's (its skill set and its own settings; their defaults are the
     paper's values for the 2D mazes, Appendix D.3)."""
-    level = maze_level(env)
-    preset = {"env": env, "method": method, "steps": BUDGET[level], **AGENT.get(level, AGENT["2d"])}
-    return {**preset, **flatten(methods.get(method).preset(level))}
+    group = group_of(env)
+    preset = {"env": env, "method": method, "steps": group.budget, **group.agent}
+    return {**preset, **flatten(methods.get(method).preset(maze_level(env)))}
 
 
 
@@ -76,7 +58,8 @@ BOOKKEEPING = ("env", "method", "variant", "seed", "seeds", "steps", "eval_every
                "wandb")
 # Settings that say how a run is evaluated, not what it learns: a table shows them as columns
 # (docs/coverage.md), not as settings of a row.
-PROTOCOL = ("eval_deterministic", "upside.eval_horizon")
+PROTOCOL = ("eval_deterministic",) + tuple(f"{name}.{setting}" for name, method in methods.REGISTRY.items()
+                                          for setting in method.protocol_settings)
 
 
 def _preset_name(config: dict) -> str:

@@ -23,16 +23,15 @@ from typing import Callable, NamedTuple
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from discodance import methods
 from discodance.agents import sac
 from discodance.core.errors import ConfigError
-from discodance.core.types import REWARD, TERMINAL, step_or_hold
+from discodance.core.types import ACTIONS, REWARD, TERMINAL, select, step_or_hold
+from discodance.methods.guidance import growth_rule
 from discodance.objectives import guide as gd
 from discodance.objectives.task import TaskReward
 from discodance.skills import skillset as sk
-from discodance.skills.guide_selection import select_guide
 from discodance.training import replay as rb
 from discodance.training.update import update
 
@@ -51,11 +50,6 @@ class TrainState(NamedTuple):
     budget: jax.Array      # () int32: the env-step budget; data, so raising it recompiles nothing
 
 
-def select(flag, new, old):
-    """``new`` where ``flag`` holds, else ``old``, leaf by leaf."""
-    return jax.tree.map(lambda n, o: jnp.where(flag, n, o), new, old)
-
-
 class Pieces:
     """The static parts of one run's training program and the steps every loop shares.
     Built once from the config and the environment; holds no state."""
@@ -63,7 +57,6 @@ class Pieces:
     def __init__(self, cfg, env, method):
         self.cfg, self.env, self.method = cfg, env, method
         self.T = env.episode_length
-        self.R = int(round(cfg.walk_fraction * self.T))
         self.capacity = cfg.max_skills
         self.obs_dim, self.action_dim, self.r = env.obs_dim, env.action_dim, env.action_range
         self.disc_dim = int(env.position(jnp.zeros(env.obs_dim)).shape[-1])
@@ -76,17 +69,18 @@ class Pieces:
         self.skill_rows = self.capacity if self.discrete else self.skill_dim
         # a critic of successor features psi(s, a, w), Q = psi^T w, where the objective asks for one (APS)
         self.successor_features = not self.discrete and self.objective.successor_features
-        self.bonus = (gd.GuideBonus(cfg.guide_coef, cfg.epsilon, cfg.apprentice_weighting, cfg.kl_clamp)
-                      if cfg.guide else None)
+        # the method's guidance (growth, guide search, the guide reward), or None
+        self.guidance = method.guidance(self)
         self.sac = sac.SacSettings(lr=cfg.lr, discount=cfg.discount, tau=cfg.tau, entropy_coef=cfg.entropy_coef,
                                    action_range=self.r,
                                    target_entropy=cfg.target_entropy * self.action_dim if cfg.entropy_tuning else None)
         # an environment that can end episodes early marks terminal transitions in the replay
-        self.terminates = bool(getattr(env, "can_terminate", False))
+        self.terminates = bool(env.can_terminate)
         self.extra = ((REWARD,) if cfg.task else tuple(method.replay_columns)) + \
             ((TERMINAL,) if self.terminates else ())
         # one update, jitted so that every program that updates traces it once (XLA inlines it)
-        self._update = jax.jit(functools.partial(update, objective=self.objective, bonus=self.bonus,
+        self._update = jax.jit(functools.partial(update, objective=self.objective,
+                                                 bonus=self.guidance.bonus if self.guidance else None,
                                                  settings=self.sac))
 
     # ------------------------------------------------------------------ state
@@ -97,7 +91,7 @@ class Pieces:
         agent = sac.init_agent(k_actor, k_critic, self.obs_dim, self.action_dim, self.skill_rows, cfg.hidden_dim,
                                cfg.lr, successor_features=self.skill_dim if self.successor_features else 0,
                                tuned_entropy_coef=cfg.entropy_coef if cfg.entropy_tuning else None)
-        guide = gd.init_guide(agent.actor, cfg.walk_queue, self.disc_dim) if cfg.guide else None
+        guide = self.guidance.init(agent.actor, self.disc_dim) if self.guidance else None
         zero = jnp.zeros((), jnp.int32)
         return TrainState(agent=agent, objective=self.objective.init(k_objective), guide=guide,
                           skills=sk.init_skillset(self.capacity, cfg.skills, cfg.fifo_length),
@@ -183,15 +177,6 @@ class Pieces:
             env_state, replay = env_step(env_state, agent, replay, n_blocks * cfg.update_every + i, k)
         return env_state, agent, objective, replay, sums, (n_blocks if learn else 0)
 
-    def random_walk(self, env_state, key):
-        """R uniform random steps from ``env_state``; the R arrival positions (R, d)."""
-        def step(es, k):
-            es = self.env.step(es, self.random_action(k))
-            return es, self.env.position(es.obs)
-
-        _, points = jax.lax.scan(step, env_state, jax.random.split(key, max(self.R, 1)))
-        return points[: self.R] if self.R > 0 else points
-
     def rollouts(self, actor, skill_of, key, deterministic: bool, used=None, policy=None):
         """One episode per entry of ``skill_of`` from fresh resets: positions (N, T+1, d),
         the final environment states and the task reward of every step (N, T) (0 in pretraining).
@@ -226,25 +211,21 @@ class Pieces:
         return jnp.repeat(skills, self.cfg.eval_episodes, axis=0)
 
 
-def growth_rule(cfg) -> sk.GrowthRule:
-    """The config's growth rule (``skills/skillset.py: GrowthRule``)."""
-    return sk.GrowthRule(cfg.growth_threshold, cfg.epsilon, cfg.growth_compare, cfg.convergence_test,
-                         cfg.growth_count, cfg.stall_steps)
-
-
 class SkillSetLoop:
-    """Episodes, growth and evaluation of a method with a skill set (every method but UPSIDE):
-    DISCO-DANCE's growth and guide search where the config asks for them."""
+    """Episodes, growth and evaluation of a method with a skill set (every method but UPSIDE).
+    Growth is the method's ``guidance`` (``methods/guidance.py``) where it has one: its hooks
+    run after each episode and between chunks."""
 
     def __init__(self, pieces: Pieces):
         self.p = pieces
+        self.guidance = pieces.guidance
         self.segment_length = pieces.T
 
     def init(self, key) -> TrainState:
         return self.p.init_state(key)
 
     def episode(self, state: TrainState, random_actions: bool, learn: bool):
-        p, cfg = self.p, self.p.cfg
+        p = self.p
         live = state.env_steps < state.budget
         key, k_reset, k_skill, k_steps, k_rest, k_walk = jax.random.split(state.key, 6)
         z = self._sample_skill(k_skill, state)
@@ -255,11 +236,9 @@ class SkillSetLoop:
         if p.objective.tracks_accuracy:  # the skill set tracks each skill's q(z|s_T)
             q_final = p.objective.accuracy(objective, env_state.obs, z, state.skills)
             skills = sk.record_episode(state.skills, z, q_final)
-            if cfg.efficient_walk:
-                qualifies = q_final >= cfg.epsilon
-                points = p.random_walk(env_state, k_walk)
-                guide = guide._replace(queue=gd.push(guide.queue, points, z, qualifies))
-                steps = steps + p.R * qualifies.astype(jnp.int32)
+            if self.guidance is not None:
+                guide, walked = self.guidance.after_episode(guide, env_state, z, q_final, k_walk)
+                steps = steps + walked
 
         # A seed past its budget keeps its state (its replay writes were already skipped).
         learned = (agent, objective, skills, guide, state.env_steps + steps, state.updates + n_updates,
@@ -277,88 +256,15 @@ class SkillSetLoop:
             return sk.sample_skill(key, state.skills, self.p.cfg.priority, self.p.cfg.priority_floor)
         return self.p.objective.sample_skill(key)
 
-    # ------------------------------------------------------------------ growth and guide
+    # ------------------------------------------------------------------ growth
     def needs_growth(self, state: TrainState):
-        cfg = self.p.cfg
-        if not cfg.grow:
-            return jnp.asarray(False)
-        live = state.env_steps < state.budget
-        return live & (sk.should_grow(state.skills, growth_rule(cfg)) | self._stalled(state))
-
-    def _stalled(self, state: TrainState):
-        return sk.growth_stalled(state.skills, growth_rule(self.p.cfg), state.env_steps)
-
-    def _add_skills(self, state: TrainState, guide, stalled):
-        rule = growth_rule(self.p.cfg)
-        return sk.add_skills(state.skills, rule.threshold, guide, state.env_steps, stalled,
-                             sk.unconverged(state.skills, rule.epsilon, rule.test))
+        return self.guidance.needs_growth(state) if self.guidance else jnp.asarray(False)
 
     def grow(self, state: TrainState, need, key, search: bool = True):
-        """Choose a guide, freeze a copy of the policy, add rho skills initialised from it.
-        ``search=False`` (the efficient walk, every growing seed's queue full): the guide comes
-        from the queue and the search is not compiled in (``queue_short``)."""
-        cfg = self.p.cfg
-        agent, guide_state = state.agent, state.guide
-        if cfg.guide:
-            guide, cost = self._choose_guide(state, key, search)
-            skills, new = self._add_skills(state, guide, self._stalled(state))
-            guide_state = guide_state._replace(actor=agent.actor)
-        else:  # a growing skill set without guidance (the paper's curriculum baseline, App. E.4)
-            guide, cost = jnp.asarray(-1, jnp.int32), jnp.asarray(0, jnp.int32)
-            skills, new = self._add_skills(state, state.skills.guide, False)
-            skills = skills._replace(has_guide=state.skills.has_guide)
-        actor, critic, target = agent.actor, agent.critic, agent.target_critic
-        if cfg.guide and cfg.new_skill_init == "guide":
-            actor, critic, target = (sac.copy_skill_rows(q, guide, new) for q in (actor, critic, target))
-        grown = (agent._replace(actor=actor, critic=critic, target_critic=target), guide_state, skills,
-                 state.env_steps + cost)
-        agent, guide_state, skills, env_steps = select(need, grown, (state.agent, state.guide, state.skills,
-                                                                      state.env_steps))
-        return (state._replace(agent=agent, guide=guide_state, skills=skills, env_steps=env_steps),
-                {"guide": guide, "search_steps": cost * need})
-
-    def queue_short(self, state: TrainState):
-        """Whether the efficient walk's queue holds too few arrival states for the kNN density,
-        so that a growth must search (App. B)."""
-        return state.guide.queue.valid.sum() <= self.p.cfg.knn_k
-
-    def _choose_guide(self, state: TrainState, key, search: bool = True):
-        """Eq. 3 over random-walk arrival states; returns (guide skill, env steps spent)."""
-        p, cfg = self.p, self.p.cfg
-        density = dict(density=cfg.density, knn_k=cfg.knn_k, kde_bandwidth=cfg.kde_bandwidth or None,
-                       cell_size=cfg.cell_size)
-
-        def searched():
-            points, skill_of, valid = self.guide_search_points(state, key)
-            cost = state.skills.n_active * cfg.walk_repeats * (p.T + p.R)
-            return select_guide(points, skill_of, valid, **density)[0], cost
-
-        if not cfg.efficient_walk:
-            return searched()
-        q = state.guide.queue
-        from_queue = select_guide(q.points, q.skill, q.valid, **density)[0]
-        if not search:
-            return from_queue, jnp.zeros((), jnp.int32)
-        guide, cost = searched()  # fallback when the queue is (nearly) empty
-        short = self.queue_short(state)
-        return jnp.where(short, guide, from_queue), jnp.where(short, cost, 0)
-
-    def guide_search_points(self, state: TrainState, key):
-        """M rollouts of every skill slot to T, then R uniform random steps (Section 3.1),
-        in a fresh environment instance. With R = 0, the terminal states."""
-        p = self.p
-        skill_of = jnp.repeat(jnp.arange(p.capacity), p.cfg.walk_repeats)
-        k_roll, k_walk = jax.random.split(key)
-        _, final, _ = p.rollouts(state.agent.actor, skill_of, k_roll, deterministic=False,
-                                 used=state.skills.active[skill_of])
-        if p.R > 0:
-            points = jax.vmap(p.random_walk)(final, jax.random.split(k_walk, skill_of.shape[0]))
-        else:
-            points = p.env.position(final.obs)[:, None, :]
-        n_per = points.shape[1]
-        skill_of = jnp.repeat(skill_of, n_per)
-        points = points.reshape(-1, points.shape[-1])
-        return points, skill_of, state.skills.active[skill_of]
+        """The guidance's growth; a skill set without guidance stays as it is."""
+        if self.guidance:
+            return self.guidance.grow(state, need, key, search)
+        return state, {"guide": jnp.asarray(-1, jnp.int32), "search_steps": jnp.zeros((), jnp.int32)}
 
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, state: TrainState, key, deterministic: bool):
@@ -412,11 +318,6 @@ class TaskLoop(SkillSetLoop):
 
 # Transitions behind APS's least-squares task inference (URLB's num_init_steps).
 REGRESSION_STEPS = 4096
-
-
-# The evaluation protocols every evaluation runs, with the same resets (docs/coverage.md): each
-# skill's actions sampled from its policy, or the policy's mean.
-ACTIONS = {"sampled": False, "policy-mean": True}
 
 
 class Engine(NamedTuple):
@@ -493,27 +394,13 @@ def make_engine(cfg, env) -> Engine:
                 return jax.tree.map(lambda x: x[None], out)
         return jax.jit(mapped, donate_argnums=0 if donate else ())
 
-    def growth():
-        """The compiled growth. With the efficient walk, the host picks the program: under vmap a
-        per-seed branch runs both sides, so a search that a full queue makes unneeded (T + R
-        steps of every skill slot, M times) would still run at every growth."""
-        searching = over_seeds(loop.grow, donate=True)
-        if not (cfg.guide and cfg.efficient_walk):
-            return searching
-        from_queue = over_seeds(functools.partial(loop.grow, search=False), donate=True)
-        short = over_seeds(loop.queue_short)
-
-        def grow(state, need, keys):
-            must_search = np.asarray(short(state))[np.asarray(need)].any()
-            return (searching if must_search else from_queue)(state, need, keys)
-        return grow
-
     return Engine(
         init=over_seeds(lambda key, budget: loop.init(key)._replace(budget=budget)),
         warmup=over_seeds(lambda s: episodes(s, warmup_episodes, random_actions=True, learn=False)[0], donate=True),
         chunk=over_seeds(lambda s: episodes(s, episodes_per_chunk, random_actions=False, learn=True), donate=True),
         needs_growth=over_seeds(loop.needs_growth),
-        grow=growth(),
+        grow=(pieces.guidance.compiled_grow(over_seeds, loop.grow) if pieces.guidance
+              else over_seeds(loop.grow, donate=True)),
         evaluate=evaluation(over_seeds, loop, env),
         learn=lambda s, k: pieces.learn(s, s.agent, s.objective, s.replay, k),
         skill_returns=over_seeds(loop.skill_returns) if cfg.task else None,

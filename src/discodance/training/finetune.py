@@ -44,8 +44,6 @@ from discodance.training.logger import RunLog
 SNAPSHOT_FORMAT = 1
 _SELECT = 3  # fold_in tag of the selection rollouts' random stream (beside trainer's _INIT, _GROW, _EVAL)
 
-# The paper's finetuning budgets (Section 4.2.2 and 4.3): env steps per seed.
-BUDGET = {"dmc": 100_000, "ant": 1_000_000}
 # SAC's entropy coefficient while finetuning. The pretraining's (0.2 on DMC, 0.6 on Ant) is sized
 # for skill rewards of a few nats per step; against a task reward in [0, 1] (DMC) or [-1, 0] (Ant
 # goal) per step the uniform policy's bonus (0.2 x 4.2 nats on the cheetah, 0.6 x 5.5 on the Ant)
@@ -61,7 +59,6 @@ def finetune_config(pretrained: Config, task: str, init_from: str, steps: int | 
     """The finetuning run's config: the pretrained run's networks and SAC settings but the
     entropy coefficient (``ENTROPY_COEF``), the task's environment, one skill without guidance
     or growth."""
-    family = pretrained.env.partition("/")[0]
     known = envs.tasks_of(pretrained.env)
     if task not in known:
         hint = f"{pretrained.env}'s tasks: {', '.join(known)}" if known else \
@@ -71,8 +68,8 @@ def finetune_config(pretrained: Config, task: str, init_from: str, steps: int | 
     if method.make_loop is not methods.Method.make_loop and method.make_task_loop is methods.Method.make_task_loop:
         raise ConfigError(f"finetuning {pretrained.method} is not supported: it trains with its own loop and has "
                           f"no finetuning loop")
-    values = {**pretrained.to_dict(), "env": f"dmc/{task}" if family == "dmc" else pretrained.env, "task": task,
-              "init_from": init_from, "steps": steps or BUDGET[family], "guide": False, "grow": False,
+    values = {**pretrained.to_dict(), "env": envs.task_env(pretrained.env, task), "task": task,
+              "init_from": init_from, "steps": steps or envs.family_of(pretrained.env)[0].finetune_steps, "guide": False, "grow": False,
               "priority": "uniform", "stall_steps": 0, "efficient_walk": False, "variant": pretrained.variant,
               "checkpoint_every": 50_000, "entropy_coef": ENTROPY_COEF, **EVALUATION, **(overrides or {})}
     return Config.from_dict(values)
@@ -169,15 +166,15 @@ def infer_skill(run: Run, pretrained: Run, pre_state, state) -> np.ndarray:
 
 
 def evaluate_task(run: Run, state, chunk: int) -> dict:
-    """The finetuned skill's returns per seed under both protocols (``engine.ACTIONS``); on an
+    """The finetuned skill's returns per seed under both protocols (``core/types.py: ACTIONS``); on an
     Ant maze also whether an evaluation rollout came within ``success_radius`` of the goal."""
     evaluated = run.engine.evaluate(state, seed_keys(run.cfg, _EVAL, chunk))
-    sim = getattr(run.env, "sim", None)
+    sim = run.env.sim
     out = {}
     for name, result in evaluated.items():
         returns = np.asarray(result["returns"])  # (seeds, E)
         entry = {"return": returns.mean(-1)}
-        if hasattr(sim, "goal_distance"):
+        if sim is not None and sim.goal_distance is not None:
             closest = sim.goal_distance(np.asarray(result["positions"], np.float64)).min(-1)  # (seeds, E)
             entry["success"] = (closest <= run.cfg.success_radius).any(-1)
             entry["closest"] = closest.min(-1)

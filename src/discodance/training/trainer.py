@@ -26,8 +26,8 @@ from discodance import envs, methods
 from discodance.config import Config
 from discodance.core import provenance, rundir
 from discodance.core.errors import CheckpointError, ConfigError, RunFileError, RunInterrupted, TrainingDiverged
-from discodance.core.rundir import os_error
-from discodance.core.rundir import CONFIG, EVAL, ROLLOUTS
+from discodance.core.rundir import CONFIG, EVAL, ROLLOUTS, os_error
+from discodance.core.types import actions_name
 from discodance.eval.coverage import BINS, coverage_counts, observed_extent
 from discodance.training import checkpoint as ckpt
 from discodance.training import memory
@@ -240,7 +240,7 @@ def load_state(run: Run):
 
 def evaluate(run: Run, state, chunk: int) -> dict:
     """Coverage per seed from ``eval_episodes`` rollouts of every active skill, under both
-    protocols (``engine.ACTIONS``, same resets): ``protocols`` holds each one's coverage and
+    protocols (``core/types.py: ACTIONS``, same resets): ``protocols`` holds each one's coverage and
     buckets; ``coverage``, ``buckets`` and ``positions`` are the run's own (``eval_deterministic``)."""
     evaluated = run.engine.evaluate(state, run.keys(_EVAL, chunk))
     active = np.asarray(state.skills.active)
@@ -265,7 +265,7 @@ def evaluate(run: Run, state, chunk: int) -> dict:
 
 def actions_of(cfg: Config) -> str:
     """The protocol whose coverage is a run's own (coverage.csv, eval.json's top level)."""
-    return "policy-mean" if cfg.eval_deterministic else "sampled"
+    return actions_name(cfg.eval_deterministic)
 
 
 class Trainer:
@@ -483,7 +483,7 @@ def coverage_range(run: Run, extent) -> dict | None:
     the mazes; for a Gymnasium position 'stated', 'bounds' or 'observed', envs/gym.py)."""
     if extent is None:
         return None
-    source = getattr(getattr(run.env, "sim", None), "range_source", None) or "environment"
+    source = (run.env.sim.range_source if run.env.sim is not None else None) or "environment"
     return {"x": [float(v) for v in extent[0]], "y": [float(v) for v in extent[1]], "source": source}
 
 
@@ -528,55 +528,6 @@ def load_rollouts(run: Run) -> dict:
                               f"drawn; `discodance eval {run.dir}` where its checkpoint is writes {ROLLOUTS}")
     state, meta = load_state(run)
     return skill_rollouts(run, state, evaluate(run, state, meta["chunk"]))
-
-
-def write_figures(run: Run, rollouts: dict, out: Path) -> list[Path]:
-    """The paper-style skills figure and the coverage curve of a run, as PNG files in ``out``."""
-    from discodance.eval import plots
-
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    steps = int(rollouts["env_steps"].max())
-    if run.env.extent is None:  # no plane to draw on (DMC): the trajectories in the discriminator's space
-        titles = [f"seed {s}: {int(a.sum())} skills" for s, a in zip(run.seeds, rollouts["active"])]
-        return [plots.projected_skills_figure(rollouts["positions"], rollouts["active"], titles,
-                                              out / rundir.SKILLS_FIGURE, suptitle=f"{run.cfg.method} on {run.cfg.env} "
-                                              f"after {steps:,} env steps")] + frames_figures(run, out)
-    titles = [f"seed {s}: {c:.1f}% coverage, {int(a.sum())} skills"
-              for s, c, a in zip(run.seeds, rollouts["coverage"], rollouts["active"])]
-    what, hints = methods.get(run.cfg.method).figure_hints(run.cfg)
-    if run.cfg.guide and (np.asarray(rollouts["guides"]) < 0).all():
-        what = "(no guide chosen)"
-    written = [plots.skills_figure(run.env, rollouts["positions"], rollouts["active"], rollouts["guides"], titles,
-                                   out / rundir.SKILLS_FIGURE, suptitle=f"{run.cfg.method} on {run.cfg.env} after "
-                                   f"{steps:,} env steps {what}", **hints)]
-    curve = plots.coverage_curve(rundir.read_table(run.dir / rundir.COVERAGE), out / rundir.COVERAGE_FIGURE,
-                                 label=run.cfg.method)
-    return written + ([curve] if curve else [])
-
-
-def frames_figures(run: Run, out: Path, most: int = 10) -> list[Path]:
-    """``frames.png``: a strip of rendered frames for each of up to ``most`` skills of the first
-    seed, from the run's checkpoint (a simulator the renderer can film, discrete skills); none
-    where there is no checkpoint, no renderer (no EGL) or no such skills."""
-    from discodance.eval import plots
-    from discodance.eval.frames import skill_frames
-
-    method = methods.get(run.cfg.method)
-    if not (hasattr(getattr(run.env, "sim", None), "model") and ckpt.find(run.dir) and method.discrete
-            and method.one_policy_per_skill):  # (a MuJoCo simulator: the Ant mazes, DMC)
-        return []
-    state, _ = load_state(run)
-    actor = jax.tree.map(lambda x: x[0], state.agent.actor)
-    skills = np.flatnonzero(np.asarray(state.skills.active[0]))[:most]
-    try:
-        frames = skill_frames(run.env.sim, actor, skills, run.env.episode_length)
-    except Exception as err:  # no GL context here: the figure is a nicety, the run's result is kept
-        print(f"no frames figure: the renderer could not start ({type(err).__name__}: {err})", file=sys.stderr)
-        return []
-    return [plots.frames_figure(frames, [f"skill {k}" for k in skills], out / rundir.FRAMES_FIGURE,
-                                suptitle=f"{run.cfg.method} on {run.cfg.env}, seed {run.seeds[0]}: each skill's "
-                                         f"policy mean from a reset")]
 
 
 def _next_multiple(value: int, every: int) -> int:
