@@ -23,7 +23,7 @@ from discodance.core.types import actions_name
 from discodance.eval import paper, stats
 from discodance.eval.summary import at_budget, evaluations, mean_std, skip_broken
 from discodance import methods
-from discodance.config import Config, flatten, migrate
+from discodance.config import build, flatten, migrate
 from discodance.presets import run_label
 
 
@@ -125,7 +125,7 @@ def own_actions(config: dict) -> str:
 def horizon_of(config: dict) -> str:
     """How far a run's evaluation rollouts went, as its method says (``Method.eval_horizon``):
     "episode", or UPSIDE's "execution"."""
-    cfg = Config.from_dict(migrate(config))
+    cfg = build(migrate(config))  # (not validated: a table reads runs of every version as they were made)
     return methods.get(cfg.method).eval_horizon(cfg)
 
 
