@@ -301,14 +301,17 @@ class TaskLoop(SkillSetLoop):
 
     def skill_returns(self, state: TrainState, key):
         """Discrete skills: each slot's mean task return over ``select_episodes`` policy-mean
-        rollouts (K,). Continuous skills: the positions (N, T+1, d) and rewards (N, T) of
-        episodes of skills from the prior, enough for APS's 4,096 transitions (URLB), whose
-        regression infers the task's skill."""
+        rollouts (K,)."""
         p = self.p
-        if p.discrete:
-            skill_of = jnp.repeat(jnp.arange(p.capacity), p.cfg.select_episodes)
-            _, _, rewards = p.rollouts(state.agent.actor, skill_of, key, deterministic=True)
-            return rewards.sum(-1).reshape(p.capacity, p.cfg.select_episodes).mean(-1)
+        skill_of = jnp.repeat(jnp.arange(p.capacity), p.cfg.select_episodes)
+        _, _, rewards = p.rollouts(state.agent.actor, skill_of, key, deterministic=True)
+        return rewards.sum(-1).reshape(p.capacity, p.cfg.select_episodes).mean(-1)
+
+    def prior_rollouts(self, state: TrainState, key):
+        """Continuous skills: the positions (N, T+1, d) and rewards (N, T) of episodes of skills
+        from the prior, enough for URLB's 4,096 transitions, whose regression infers the task's
+        skill (APS, METRA)."""
+        p = self.p
         k_skills, k_roll = jax.random.split(key)
         n = -(-REGRESSION_STEPS // p.T)
         skill_of = jax.vmap(p.objective.sample_skill)(jax.random.split(k_skills, n))
@@ -316,7 +319,7 @@ class TaskLoop(SkillSetLoop):
         return positions, rewards
 
 
-# Transitions behind APS's least-squares task inference (URLB's num_init_steps).
+# Transitions behind continuous skills' least-squares task inference (URLB's num_init_steps for APS).
 REGRESSION_STEPS = 4096
 
 
@@ -330,7 +333,8 @@ class Engine(NamedTuple):
     grow: Callable          # (state, need, keys) -> (state, {"guide", "search_steps"})
     evaluate: Callable      # (state, keys) -> evaluation positions (seeds, K, E, L, d)
     learn: Callable         # (state of one seed, key) -> one update, unjitted (bench counts its FLOPs)
-    skill_returns: Callable | None  # finetuning: (state, keys) -> each skill slot's task return (seeds, K)
+    skill_returns: Callable | None  # finetuning, discrete skills: (state, keys) -> each slot's task return (seeds, K)
+    prior_rollouts: Callable | None  # finetuning, continuous skills: (state, keys) -> positions, rewards
     pieces: Pieces
     loop: object
     warmup_episodes: int
@@ -403,5 +407,6 @@ def make_engine(cfg, env) -> Engine:
               else over_seeds(loop.grow, donate=True)),
         evaluate=evaluation(over_seeds, loop, env),
         learn=lambda s, k: pieces.learn(s, s.agent, s.objective, s.replay, k),
-        skill_returns=over_seeds(loop.skill_returns) if cfg.task else None,
+        skill_returns=over_seeds(loop.skill_returns) if cfg.task and pieces.discrete else None,
+        prior_rollouts=over_seeds(loop.prior_rollouts) if cfg.task and not pieces.discrete else None,
         pieces=pieces, loop=loop, warmup_episodes=warmup_episodes, episodes_per_chunk=episodes_per_chunk)

@@ -155,7 +155,7 @@ def infer_skill(run: Run, pretrained: Run, pre_state, state) -> np.ndarray:
     if pre_state is None:
         sample = run.engine.pieces.objective.sample_skill
         return np.stack([np.asarray(sample(k)) for k in keys])
-    positions, rewards = run.engine.skill_returns(state, keys)  # (seeds, N, T+1, d), (seeds, N, T)
+    positions, rewards = run.engine.prior_rollouts(state, keys)  # (seeds, N, T+1, d), (seeds, N, T)
     pretrained_objective = pretrained.engine.pieces.objective
     skills = []
     for i in range(run.cfg.seeds):
