@@ -15,23 +15,18 @@ from pathlib import Path
 
 from discodance.core.errors import ConfigError
 from discodance.core.types import Env, EnvState
-from discodance.envs.families import FAMILIES, GROUPS, Family, Group, unknown
+from discodance.envs.families import FAMILIES, GROUPS, Family, Group, patterns, unknown
 from discodance.envs.gym import from_gymnasium  # (and Gymnasium)
 from discodance.envs.layouts import MazeLayout
 from discodance.envs.maze2d import Maze2D
 
 __all__ = ["Env", "EnvState", "Maze2D", "MazeLayout", "make", "known_envs", "maze_level", "from_gymnasium", "check_name",
-           "family_of", "group_of", "Family", "Group", "FAMILIES"]
+           "family_of", "group_of", "patterns", "Family", "Group", "FAMILIES"]
 
 
 def known_envs() -> list[str]:
     """Every named environment of every family."""
     return [name for family in FAMILIES.values() for name in family.known()]
-
-
-def patterns() -> list[str]:
-    """What the families take beyond their named environments (``maze/<path to a map file>``)."""
-    return [f"{f.prefix}/{f.pattern}" for f in FAMILIES.values() if f.pattern]
 
 
 def family_of(name: str) -> tuple[Family, str]:

@@ -82,11 +82,15 @@ class Family:
         return [f"{self.prefix}/{n}" for n in self.names]
 
 
+def patterns() -> list[str]:
+    """What the families take beyond their named environments (``maze/<path to a map file>``)."""
+    return [f"{f.prefix}/{f.pattern}" for f in FAMILIES.values() if f.pattern]
+
+
 def unknown(name: str, known: list[str]) -> ConfigError:
     close = difflib.get_close_matches(name, known, n=3)
     hint = f" Did you mean {' or '.join(close)}?" if close else ""
-    patterns = [f"{f.prefix}/{f.pattern}" for f in FAMILIES.values() if f.pattern]
-    return ConfigError(f"unknown environment {name!r}.{hint} Known: {', '.join(known)}, or {', '.join(patterns)}.")
+    return ConfigError(f"unknown environment {name!r}.{hint} Known: {', '.join(known)}, or {', '.join(patterns())}.")
 
 
 def _maze_group(rest: str) -> str:
