@@ -221,7 +221,7 @@ class Config:
 FIELDS = {f.name: f for f in dataclasses.fields(Config) if f.name != "own"}
 # config.json's format: 2 writes its version ("format"), 1 (no "format") did not.
 CONFIG_FORMAT = 2
-CHOICES = {"method": methods.METHODS, "priority": PRIORITIES, "density": DENSITIES,
+CHOICES = {"priority": PRIORITIES, "density": DENSITIES,
            "new_skill_init": ("guide", "scratch"), "growth_compare": COMPARISONS,
            "convergence_test": CONVERGENCE_TESTS, "growth_count": GROWTH_COUNTS,
            "init_critic": ("trunk", "all-but-last")}
@@ -237,7 +237,7 @@ def own_fields(method_name: str) -> dict:
 
 def all_names() -> list[str]:
     """Every setting's command-line name."""
-    return list(FIELDS) + [f"{m}.{f}" for m in methods.METHODS for f in own_fields(m)]
+    return list(FIELDS) + [f"{m}.{f}" for m in methods.REGISTRY for f in own_fields(m)]
 
 
 def flatten(values: dict) -> dict:

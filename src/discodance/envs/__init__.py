@@ -15,13 +15,13 @@ from pathlib import Path
 
 from discodance.core.errors import ConfigError
 from discodance.core.types import Env, EnvState
-from discodance.envs.families import FAMILIES, GROUPS, Family, Group, patterns, unknown
+from discodance.envs.families import FAMILIES, GROUPS, Family, Group, patterns, register, unknown
 from discodance.envs.gym import from_gymnasium  # (and Gymnasium)
 from discodance.envs.layouts import MazeLayout
 from discodance.envs.maze2d import Maze2D
 
 __all__ = ["Env", "EnvState", "Maze2D", "MazeLayout", "make", "known_envs", "maze_level", "from_gymnasium", "check_name",
-           "family_of", "group_of", "patterns", "Family", "Group", "FAMILIES"]
+           "family_of", "group_of", "patterns", "register", "Family", "Group", "FAMILIES"]
 
 
 def known_envs() -> list[str]:
@@ -78,10 +78,6 @@ def drawn_maze(name: str) -> Path | None:
     return FAMILIES[prefix].drawn(rest) if prefix in FAMILIES and rest else None
 
 
-# The settings some family owns, and the empty value each has everywhere else.
-_OWNED = {setting: None for family in FAMILIES.values() for setting in family.owns}
-
-
 def make(name: str, episode_length: int | None = None, action_range: float | None = None, task: str = "",
          trusted: bool = True, maze_file: str | Path | None = None, **settings) -> Env:
     """Build an environment by name; ``episode_length`` and ``action_range`` override its
@@ -93,7 +89,7 @@ def make(name: str, episode_length: int | None = None, action_range: float | Non
     from a run directory, which may name no module to import (``gym.maker``). ``maze_file``: the
     map a drawn maze (``maze/<path>``) is read from, instead of the name's path (a run's copy)."""
     family, rest = family_of(name)
-    if unknown_settings := set(settings) - set(_OWNED):
+    if unknown_settings := set(settings) - {s for f in FAMILIES.values() for s in f.owns}:
         raise TypeError(f"make() got unexpected settings {sorted(unknown_settings)}")
     own = family.own_tasks(rest)
     if task and task not in own:

@@ -166,6 +166,16 @@ def _dmc_tasks(rest: str) -> tuple[str, ...]:
     return tuple(t for t in DMC_TASKS if t.partition("_")[0] == rest.partition("_")[0])
 
 
+def register(family: Family) -> Family:
+    """Add ``family`` to the registry under its prefix: names with that prefix are then made,
+    preset and listed as the built-in families' are."""
+    if not family.prefix or "/" in family.prefix or family.prefix in FAMILIES:
+        raise ConfigError(f"a family needs a prefix of its own without '/' (got {family.prefix!r}; taken: "
+                          f"{', '.join(FAMILIES)})")
+    FAMILIES[family.prefix] = family
+    return family
+
+
 _MAP = "<path to a map file>"
 FAMILIES: dict[str, Family] = {f.prefix: f for f in (
     _Mazes("maze", PAPER_MAZES, _make_maze, _maze_group, pattern=_MAP, takes=("maze_file",)),

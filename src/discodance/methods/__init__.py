@@ -2,7 +2,8 @@
 set (paper Eq. 4: r = r_skill + r_explore). One module per method; this registry names them.
 
 Adding a method: write ``methods/<name>.py`` with a ``Method`` subclass and ``METHOD`` (see
-``methods/base.py``), list it here, and give it a page in docs/algorithms/.
+``methods/base.py``), list it here, and give it a page in docs/algorithms/. A method defined
+outside the package joins with ``register(METHOD)``.
 """
 
 from __future__ import annotations
@@ -20,12 +21,24 @@ REGISTRY: dict[str, Method] = {m.METHOD.name: m.METHOD for m in
 METHODS = tuple(REGISTRY)
 
 
+def register(method: Method) -> Method:
+    """Add ``method`` to the registry under its ``name``: the configuration, the command line,
+    sweeps, tables and the Python API then find it as they find the built-in ones."""
+    global METHODS
+    if not method.name or method.name in REGISTRY or "+" in method.name or "." in method.name:
+        raise ConfigError(f"a method needs a name of its own without '+' or '.' (got {method.name!r}; taken: "
+                          f"{', '.join(METHODS)})")
+    REGISTRY[method.name] = method
+    METHODS = tuple(REGISTRY)
+    return method
+
+
 def get(name: str) -> Method:
     """The method called ``name``; a ConfigError naming the closest ones if there is none."""
     if name not in REGISTRY:
-        close = difflib.get_close_matches(name, METHODS, n=2)
+        close = difflib.get_close_matches(name, tuple(REGISTRY), n=2)
         hint = f" Did you mean {' or '.join(close)}?" if close else ""
-        raise ConfigError(f"unknown method {name!r}.{hint} Known: {', '.join(METHODS)}")
+        raise ConfigError(f"unknown method {name!r}.{hint} Known: {', '.join(REGISTRY)}")
     return REGISTRY[name]
 
 

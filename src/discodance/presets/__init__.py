@@ -58,8 +58,9 @@ BOOKKEEPING = ("env", "method", "variant", "seed", "seeds", "steps", "eval_every
                "wandb")
 # Settings that say how a run is evaluated, not what it learns: a table shows them as columns
 # (docs/coverage.md), not as settings of a row.
-PROTOCOL = ("eval_deterministic",) + tuple(f"{name}.{setting}" for name, method in methods.REGISTRY.items()
-                                          for setting in method.protocol_settings)
+def protocol_settings() -> tuple[str, ...]:
+    return ("eval_deterministic",) + tuple(f"{name}.{setting}" for name, method in methods.REGISTRY.items()
+                                           for setting in method.protocol_settings)
 
 
 def _preset_name(config: dict) -> str:
@@ -75,7 +76,7 @@ def settings_changed(config: dict) -> dict:
     config = flatten(migrate(config))
     preset = resolve(config["env"], _preset_name(config)).to_flat()
     return {key: value for key, value in config.items()
-            if key in preset and key not in BOOKKEEPING + PROTOCOL and value != preset[key]}
+            if key in preset and key not in BOOKKEEPING + protocol_settings() and value != preset[key]}
 
 
 def describe_settings(changed: dict) -> str:
