@@ -45,7 +45,7 @@ def run(line: str, cwd: Path, limit: float, env: dict) -> tuple[bool, str]:
         except subprocess.TimeoutExpired:
             proc.kill()
             return False, f"still running {time.time() - started:.0f} s after Ctrl-C"
-        stopped = proc.returncode == 130 and "the last checkpoint" in out
+        stopped = proc.returncode == 130 and "last checkpoint" in out  # (a training: "the ...", a sweep: "each at its ...")
         return stopped, out
 
 
