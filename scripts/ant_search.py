@@ -37,7 +37,7 @@ def main() -> None:
     args = parser.parse_args()
     budgets = [int(b) for b in args.at.split(",")]
     print("| run | settings | env steps | disc. acc. | skill acc. | coverage (sampled) | final: sampled · policy mean "
-          "| growths | r_guide > 0 | wall |")
+          "| growths | guide term active | wall |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for config in sorted(p for folder in args.folders for p in folder.rglob("config.json")):
         run = config.parent
@@ -51,7 +51,7 @@ def main() -> None:
             protocols = summary.get("protocols", {})
             final = " · ".join(fmt(protocols.get(p, {}).get("mean"), 1) for p in ("sampled", "policy-mean"))
         growths = max(r["growths"] for r in metrics)
-        guided = any(r.get("r_guide", 0) > 0 for r in metrics)
+        guided = any(r.get("r_guide", 0) != 0 for r in metrics)  # (r_guide = -alpha w KL <= 0: active when nonzero)
         wall = "–"  # from its files' times: config.json written at the start, eval.json at the end (a
         if (run / "eval.json").exists():  # checkout loses them: the docs' table records it)
             minutes = ((run / "eval.json").stat().st_mtime - config.stat().st_mtime) / 60
