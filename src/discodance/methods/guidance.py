@@ -53,9 +53,9 @@ class Guidance:
 
     def __init__(self, pieces):
         self.pieces, self.cfg = pieces, pieces.cfg
-        self.rule = growth_rule(self.cfg)
-        self.walk_length = int(round(self.cfg.walk_fraction * pieces.T))  # R
         cfg = self.cfg
+        self.rule = growth_rule(cfg)
+        self.walk_length = int(round(cfg.walk_fraction * pieces.T))  # R
         self.bonus = (gd.GuideBonus(cfg.guide_coef, cfg.epsilon, cfg.apprentice_weighting, cfg.kl_clamp)
                       if cfg.guide else None)
 
