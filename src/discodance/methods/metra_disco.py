@@ -5,25 +5,20 @@ search need, and DISCO-DANCE's guided skill set. Why discrete: guidance grows a 
 skills and tells converged ones from stuck ones per skill; continuous skills are neither
 finite nor tracked one by one (docs/algorithms/metra.md, "METRA + r_guide")."""
 
-from discodance.methods.base import Method, guided_skill_set
-from discodance.methods.metra import METRA_AGENT, Settings, check_dual
+from discodance.methods.base import guided_skill_set
+from discodance.methods.metra import METRA_AGENT, MetraMethod
 from discodance.objectives.diayn import Diayn, WithDiscriminator
 from discodance.objectives.metra import MetraDiscrete
 
 
-class MetraDisco(Method):
+class MetraDisco(MetraMethod):  # (METRA's settings and their checks)
     name = "metra-disco"
     summary = ("discrete, growing", "METRA (+ a discriminator for the apprentices)", "the guide's KL",
                "growth, guide, prioritised")
     objective_type = WithDiscriminator
-    Settings = Settings
 
     def preset(self, level):
         return {**guided_skill_set(level), **METRA_AGENT}
-
-    def validate(self, cfg):
-        super().validate(cfg)
-        check_dual(self.name, cfg.own)
 
     def objective(self, cfg, feature_dim, capacity, features):
         return WithDiscriminator(MetraDiscrete(feature_dim, capacity, cfg.hidden_dim, cfg.lr, features, cfg.own),
