@@ -369,10 +369,11 @@ class Trainer:
                     self.next_eval = _next_multiple(progress_steps, self.cfg.eval_every)
                 display.update(self.env_steps, getattr(self, "last_coverage", None),
                                np.asarray(self.state.skills.n_active))
-                if progress_steps >= self.next_checkpoint or self.done() or self._stop_requested:
+                stop = self._stop_requested  # read once: an interrupt arriving after this waits a chunk
+                if progress_steps >= self.next_checkpoint or self.done() or stop:
                     self.next_checkpoint = _next_multiple(progress_steps, self.cfg.checkpoint_every)
                     self.save()
-                if self._stop_requested:
+                if stop:
                     raise KeyboardInterrupt
             if self.saved_chunk != self.chunk:  # every run ends with a checkpoint, so it can be extended
                 self.save()
