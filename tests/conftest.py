@@ -38,13 +38,13 @@ os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
 # A configuration small enough to compile and train in seconds on a CPU. Tests that train share
 # it (and its compiled programs) wherever they can.
 TINY = {"hidden_dim": 32, "batch_size": 32, "replay_size": 5000, "check_every": 500, "seed_steps": 200,
-        "skills": 4, "max_skills": 12, "growth_threshold": 2, "eval_episodes": 2, "walk_repeats": 2,
+        "skills": 4, "max_skills": 12, "guide.growth_threshold": 2, "eval_episodes": 2, "guide.walk_repeats": 2,
         "eval_every": 2000, "checkpoint_every": 2000, "steps": 6000}
 
 
 # The settings of the command-line trainings (smoke runs per method, sweeps).
 RUN = {"hidden_dim": 32, "batch_size": 32, "replay_size": 2000, "check_every": 500, "seed_steps": 0,
-       "eval_episodes": 1, "eval_every": 1000, "checkpoint_every": 1000, "walk_repeats": 1}
+       "eval_episodes": 1, "eval_every": 1000, "checkpoint_every": 1000, "guide.walk_repeats": 1}
 
 
 def checkpoint_arrays(path) -> dict:

@@ -119,7 +119,7 @@ def test_a_method_trains_evaluates_and_resumes_bit_for_bit_on_an_ant_maze(tmp_pa
     from conftest import checkpoint_arrays, set_args
     from discodance.cli import main
     settings = {"hidden_dim": 32, "batch_size": 32, "replay_size": 2000, "check_every": 500, "seed_steps": 200,
-                "skills": 4, "max_skills": 8, "growth_threshold": 2, "walk_repeats": 1, "eval_episodes": 1,
+                "skills": 4, "max_skills": 8, "guide.growth_threshold": 2, "guide.walk_repeats": 1, "eval_episodes": 1,
                 "eval_every": 1000, "checkpoint_every": 500, "episode_length": 50}
 
     args = ["train", "--env", "ant/u", "--method", "disco-dance", "--seeds", "2", "--steps", "1500", "--out",

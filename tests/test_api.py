@@ -113,27 +113,6 @@ def test_a_run_names_its_versions_machine_and_command_and_a_changed_resume_says_
     assert "last ran with other software" not in capsys.readouterr().err
 
 
-@pytest.mark.slow
-@pytest.mark.xdist_group("trained-run")
-def test_an_old_run_directory_still_loads_and_resumes(copy, capsys):
-    """A run made before config.json had a format, before provenance.json and before checkpoints
-    recorded their writer: it loads, evaluates and resumes."""
-    config = json.loads((copy / rundir.CONFIG).read_text())
-    del config["format"]
-    (copy / rundir.CONFIG).write_text(json.dumps(config))
-    (copy / rundir.PROVENANCE).unlink()
-    path = copy / rundir.CHECKPOINT
-    with np.load(path) as data:
-        arrays = {k: data[k] for k in data.files}
-    meta = json.loads(bytes(arrays["__meta__"]).decode())
-    del meta["writer"]
-    arrays["__meta__"] = np.frombuffer(json.dumps(meta).encode(), np.uint8)
-    np.savez(path, **arrays)
-    assert discodance.load(copy).skills
-    assert main(["train", "--resume", str(copy), "--steps", "3500", "--no-progress"]) == 0
-    assert json.loads((copy / rundir.PROVENANCE).read_text())["created"] is None
-
-
 def test_a_config_of_a_newer_format_is_refused(tmp_path, capsys):
     from discodance.presets import resolve
     run = tmp_path / "run"

@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 from discodance.cli import main
+from discodance.config import flatten
 from discodance.core import rundir
 from discodance.presets import resolve
 
@@ -447,7 +448,7 @@ for name, content, expect in [
 for name, change, expect in [
     ("config-steps-text", {"steps": "many"}, "setting steps='many': expected int, got str"),
     ("config-width-list", {"hidden_dim": [32]}, "expected int, got list"),
-    ("config-guide-text", {"guide": "yes"}, "setting guide='yes': expected bool"),
+    ("config-guide-text", {"guide": {"reward": "yes"}}, "setting guide.reward='yes': expected bool"),
     ("config-seeds-huge", {"seeds": 10**9}, "is more than 1,024"),
     ("config-steps-2^40", {"steps": 2**40}, "is more than 2,000,000,000"),
     ("config-unknown-key", {"colour": "red"}, "unknown setting 'colour'"),
@@ -465,9 +466,9 @@ for name, change, expect in [
 @case("mixed-run-diayn-config-over-disco-dance", 2, "was written by another run", run=True)
 def _(c):
     run = c.run()
-    cfg = resolve("maze/bottleneck", "diayn", {k: v for k, v in json.loads((run / rundir.CONFIG).read_text()).items()
+    cfg = resolve("maze/bottleneck", "diayn", {k: v for k, v in flatten(json.loads((run / rundir.CONFIG).read_text())).items()
                                                if k in ("hidden_dim", "batch_size", "replay_size", "seeds", "steps",
-                                                        "check_every", "seed_steps", "eval_episodes", "walk_repeats",
+                                                        "check_every", "seed_steps", "eval_episodes", "guide.walk_repeats",
                                                         "eval_every", "checkpoint_every")})
     rundir.write_text(run / rundir.CONFIG, cfg.to_json())
     return ["train", "--resume", str(run)]
@@ -851,10 +852,10 @@ def test_a_sweep_skips_a_broken_run_and_goes_on(tmp_path, copy, capsys):
     (broken / rundir.EVAL).write_text((broken / rundir.EVAL).read_text()[:30])
     edit_json(broken / rundir.CONFIG, seed=2)
     before = snapshot([broken])
-    settings = json.loads((copy / rundir.CONFIG).read_text())
+    settings = flatten(json.loads((copy / rundir.CONFIG).read_text()))
     sets = [f"{k}={settings[k]}" for k in ("hidden_dim", "batch_size", "replay_size", "check_every", "seed_steps",
-                                           "skills", "max_skills", "growth_threshold", "eval_episodes",
-                                           "walk_repeats", "eval_every", "checkpoint_every")]
+                                           "skills", "max_skills", "guide.growth_threshold", "eval_episodes",
+                                           "guide.walk_repeats", "eval_every", "checkpoint_every")]
     result = sweep.run_sweep(sweep.expand(["disco-dance"], ["maze/bottleneck"], seeds=4, seeds_per_run=2, steps=3000,
                                           settings=sets), tmp_path / "s", sweep.LocalBackend(1))
     assert [s.relpath for s in result["skipped"]] == [spec.relpath]

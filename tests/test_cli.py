@@ -8,7 +8,7 @@ import sys
 
 from discodance import __version__
 from discodance.cli import build_parser, long_run_note, main
-from discodance.config import Config
+from discodance.config import CONFIG_FORMAT, Config
 from discodance.presets import resolve
 
 
@@ -25,7 +25,7 @@ def test_list_settings_shows_what_the_run_would_use_and_where_it_comes_from(caps
 def test_print_config_prints_the_config_json_the_run_would_write(capsys, tmp_path):
     assert main(["train", "--print-config", "--env", "ant/u", "--method", "diayn+cpu", "--set", "skills=7"]) == 0
     printed = json.loads(capsys.readouterr().out)
-    assert printed["format"] == 2 and printed["skills"] == 7 and printed["hidden_dim"] == 128
+    assert printed["format"] == CONFIG_FORMAT and printed["skills"] == 7 and printed["hidden_dim"] == 128
     assert Config.from_dict(printed) == resolve("ant/u", "diayn+cpu", {"skills": 7})
     assert not list(tmp_path.iterdir())
 

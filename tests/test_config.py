@@ -13,7 +13,7 @@ from discodance import methods
 from discodance.cli import main
 from discodance.config import Config, apply_overrides, defaults, field_docs
 from discodance.core.errors import ConfigError
-from discodance.presets import resolve, run_label
+from discodance.presets import resolve
 
 ROOT = Path(__file__).parents[1]
 
@@ -30,7 +30,7 @@ def test_a_methods_own_settings_are_nested_under_its_name():
 @pytest.mark.parametrize("pairs,message", [
     (["disdain.members=7"], "disdain.members is a setting of disdain, and this run's method is diayn"),
     (["disdain.memebrs=7"], "Did you mean disdain.members"),
-    (["disdain_members=7"], "'disdain_members' is now called 'disdain.members'"),
+    (["disdain_members=7"], "disdain.members is a setting of disdain, and this run's method is diayn"),  # (old name)
     (["smm.vae_lr=fast"], "expected float"),
 ])
 def test_method_settings_are_refused_with_a_way_out(pairs, message):
@@ -38,20 +38,10 @@ def test_method_settings_are_refused_with_a_way_out(pairs, message):
         resolve("maze/y", "diayn", apply_overrides({}, pairs))
 
 
-def test_a_config_json_of_the_earlier_flat_layout_still_loads_and_keeps_its_label():
-    old = resolve("maze/y", "smm").to_flat()
-    old = {k.replace("smm.", "smm_"): v for k, v in old.items()}
-    old.update(disdain_members=40, upside_T=5, smm_vae_lr=0.05)  # every baseline's fields, as that version wrote
-    cfg = Config.from_dict(old)
-    assert cfg.own.vae_lr == 0.05 and cfg.own.state_coef == 0.1
-    assert run_label(old) == "smm (smm.vae_lr=0.05)"
-    assert run_label({k: v for k, v in old.items() if k != "smm_vae_lr"}) == "smm"
-
-
 def test_list_settings_names_every_setting_with_its_default_and_meaning(capsys):
     assert main(["train", "--list-settings"]) == 0
     out = capsys.readouterr().out
-    for name in ("guide_coef", "disdain.members", "smm.vae_lr", "aps.knn_k", "upside.phase"):
+    for name in ("guide.coef", "guide.epsilon", "disdain.members", "smm.vae_lr", "aps.knn_k", "upside.phase"):
         assert re.search(rf"^{re.escape(name)} = ", out, re.M), name
     assert set(field_docs()) == set(defaults())
 
@@ -71,7 +61,7 @@ def test_guidance_needs_an_objective_with_a_skill_accuracy():
     for overrides in ({"guide": True, "efficient_walk": True}, {"guide": True}, {"grow": True}):
         with pytest.raises(ConfigError, match="lsd has no skill accuracy .* use lsd-disco"):
             resolve("maze/y", "lsd", overrides)
-    assert resolve("maze/y", "lsd-disco", {"efficient_walk": True}).efficient_walk
+    assert resolve("maze/y", "lsd-disco", {"efficient_walk": True}).guide.efficient_walk
 
 
 def test_upside_refuses_an_update_interval_its_nodes_never_reach():

@@ -43,7 +43,7 @@ def test_growth_does_not_recompile_and_new_skills_start_as_the_guide():
     state, info = engine.grow(state, BOTH, KEYS)
     guide = int(info["guide"][0])
     # the guide search is paid for: n skills x M rollouts x (T + R) steps (Appendix D.3)
-    assert int(state.env_steps[0]) - before == n_active * cfg.walk_repeats * (50 + 10) == int(info["search_steps"][0])
+    assert int(state.env_steps[0]) - before == n_active * cfg.guide.walk_repeats * (50 + 10) == int(info["search_steps"][0])
     assert int(state.skills.n_active[0]) == 6 and bool(state.skills.has_guide[0])
     # new skills 4 and 5 act exactly as the guide right after the growth
     from discodance.agents import networks as nets
@@ -95,7 +95,7 @@ def test_stalled_growth_after_a_guide(stall_steps):
 def test_diayn_has_a_fixed_uniform_skill_set():
     paper = resolve("maze/bottleneck", "diayn")
     assert paper.skills == paper.max_skills == 70 and paper.steps == 5_000_000
-    assert not paper.guide and not paper.grow and paper.priority == "uniform"
+    assert not paper.guide.reward and not paper.guide.grow and paper.priority == "uniform"
     assert resolve("maze/y", "diayn").skills == 50
     from conftest import RUN  # the diayn smoke run's settings (test_methods.py), whose programs it shares
     cfg = resolve("maze/y", "diayn", {**RUN, "skills": 4, "max_skills": 4})
@@ -117,7 +117,7 @@ def test_efficient_random_walk_queues_arrival_states_of_converged_skills():
     state, _ = engine.chunk(state)
     episodes = int(state.episodes[0]) - episodes_before
     assert int(state.env_steps[0]) - steps_before == episodes * (50 + 10)
-    assert int(state.guide.queue.valid[0].sum()) == min(queued_before + episodes * 10, cfg.walk_queue)
+    assert int(state.guide.queue.valid[0].sum()) == min(queued_before + episodes * 10, cfg.guide.walk_queue)
     traced = []  # the guide search, counted where it is traced into a compiled program
     search_points = engine.pieces.guidance.search_points
     engine.pieces.guidance.search_points = lambda *args: traced.append(1) or search_points(*args)
@@ -131,7 +131,7 @@ def test_efficient_random_walk_queues_arrival_states_of_converged_skills():
     n_active = np.asarray(state.skills.n_active)
     state, info = engine.grow(state, BOTH, KEYS)
     assert traced and int(info["search_steps"][0]) == 0
-    assert int(info["search_steps"][1]) == n_active[1] * cfg.walk_repeats * (50 + 10)
+    assert int(info["search_steps"][1]) == n_active[1] * cfg.guide.walk_repeats * (50 + 10)
 
 
 @pytest.mark.slow
@@ -142,6 +142,6 @@ def test_guide_search_points(walk_fraction):
     state = jax.tree.map(lambda x: x[0], started(engine))
     points, skill_of, valid = engine.pieces.guidance.search_points(state, jax.random.PRNGKey(0))
     per_rollout = max(int(round(walk_fraction * 50)), 1)
-    assert points.shape == (cfg.max_skills * cfg.walk_repeats * per_rollout, 2)
-    assert int(valid.sum()) == 4 * cfg.walk_repeats * per_rollout
+    assert points.shape == (cfg.max_skills * cfg.guide.walk_repeats * per_rollout, 2)
+    assert int(valid.sum()) == 4 * cfg.guide.walk_repeats * per_rollout
     assert (np.asarray(skill_of)[np.asarray(valid)] < 4).all()

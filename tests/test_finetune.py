@@ -110,7 +110,8 @@ def test_a_pretrained_ant_finetunes_to_the_goal_and_scratch_runs_beside_it(tmp_p
         assert all(-50 <= r <= 0 for r in protocol["return"]) and protocol["success"] == [True, True]
         assert protocol["reached_at"] == [600, 600]  # the first evaluation: seed steps 100 + one chunk
     config = json.loads((tmp_path / "ft" / "config.json").read_text())
-    assert (config["task"], config["guide"], config["grow"], config["init_critic"]) == ("goal", False, False, "trunk")
+    assert (config["task"], config["guide"]["reward"], config["guide"]["grow"], config["init_critic"]) == \
+        ("goal", False, False, "trunk")
     scratch = json.loads((tmp_path / "scratch" / "eval.json").read_text())
     assert scratch["init"] == "scratch" and scratch["skill"] == [0, 0]
     assert "reached the goal: 2/2" in capsys.readouterr().out

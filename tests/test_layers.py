@@ -8,7 +8,7 @@ import discodance
 
 ROOT = Path(discodance.__file__).parent
 # bottom to top; a module may import its own layer and those below
-LAYERS = ["core", "envs", "skills", "agents", "objectives", "methods", "config", "presets", "eval", "training",
+LAYERS = ["core", "envs", "skills", "agents", "objectives", "methods", "config compat", "presets", "eval", "training",
           "api bench sweep report cli"]
 LEVEL = {name: i for i, layer in enumerate(LAYERS) for name in layer.split()}
 

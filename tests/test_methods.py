@@ -14,9 +14,9 @@ from discodance.cli import main
 from discodance.envs.layouts import PAPER_MAZES
 from discodance.methods import METHODS
 
-SKILLS = {"disco-dance": {"skills": 4, "max_skills": 8, "growth_threshold": 4},
-          "metra-disco": {"skills": 4, "max_skills": 8, "growth_threshold": 4},
-          "lsd-disco": {"skills": 4, "max_skills": 8, "growth_threshold": 4},
+SKILLS = {"disco-dance": {"skills": 4, "max_skills": 8, "guide.growth_threshold": 4},
+          "metra-disco": {"skills": 4, "max_skills": 8, "guide.growth_threshold": 4},
+          "lsd-disco": {"skills": 4, "max_skills": 8, "guide.growth_threshold": 4},
           "disdain": {"skills": 4, "max_skills": 4, "disdain.members": 3},
           "upside": {"max_skills": 8, "upside.n_max": 3, "upside.phase": 500}}
 # every maze trained by some method; the sweep tests train diayn on Y and Bottleneck too

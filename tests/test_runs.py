@@ -117,29 +117,6 @@ def test_corrupt_checkpoint(copy, capsys):
 
 
 @pytest.mark.slow
-def test_checkpoints_of_earlier_layouts_still_load(copy, capsys):
-    from discodance.training import checkpoint as ckpt
-
-    with np.load(copy / "checkpoint.npz") as data:
-        arrays = dict(data)
-    # before the stall fallback: those arrays start at zero
-    for key in ckpt._ADDED_LATER:
-        del arrays[key]
-    # before the restructuring: the objective and the guide policy sat in the agent, the queue at the top
-    for key in [k for k in arrays if k.startswith((".objective", ".guide"))]:
-        old = key.replace(".objective", ".agent.objective", 1).replace(".guide.actor", ".agent.guide_actor", 1)
-        arrays[old.replace(".guide.queue", ".queue", 1)] = arrays.pop(key)
-    np.savez(copy / "checkpoint.npz", **arrays)
-    (copy / "checkpoint.prev.npz").unlink(missing_ok=True)
-    assert main(["eval", str(copy)]) == 0
-    del arrays[".skills.growths"]
-    np.savez(copy / "checkpoint.npz", **arrays)
-    capsys.readouterr()
-    assert main(["eval", str(copy)]) == 2
-    assert "has no array .skills.growths" in capsys.readouterr().err
-
-
-@pytest.mark.slow
 def test_nan_in_training_stops_with_the_checkpoint_kept(tmp_path):
     from discodance.core.errors import TrainingDiverged
     from discodance.presets import resolve
@@ -202,7 +179,7 @@ def test_killed_and_resumed_run_ends_with_the_same_parameters(tmp_path):
 @pytest.mark.parametrize("args,message", [
     (["train", "--env", "maze/botleneck"], "Did you mean maze/bottleneck"),
     (["train", "--method", "diyan"], "unknown method 'diyan'. Did you mean diayn"),
-    (["train", "--set", "guide_cof=1"], "unknown setting 'guide_cof'. Did you mean guide_coef"),
+    (["train", "--set", "guide_cof=1"], "unknown setting 'guide_cof'. Did you mean guide.coef"),
     (["train", "--set", "epsilon=1.5"], "epsilon must lie in (0, 1)"),
     (["train", "--set", "batch_size=many"], "batch_size='many': expected int"),
     (["train", "--seeds", "0"], "seeds must be at least 1"),

@@ -189,8 +189,8 @@ def test_settings_changed_from_the_preset():
     kept = {**preset, "steps": 123, "seed": 4, "seeds": 2, "eval_every": 7, "checkpoint_every": 9}
     assert settings_changed(kept) == {}
     changed = resolve("maze/y", "disco-dance", {"skills": 20, "epsilon": 0.3}).to_dict()
-    assert settings_changed(changed) == {"skills": 20, "epsilon": 0.3}
-    assert run_label(changed) == "disco-dance (epsilon=0.3, skills=20)"
+    assert settings_changed(changed) == {"skills": 20, "guide.epsilon": 0.3}
+    assert run_label(changed) == "disco-dance (guide.epsilon=0.3, skills=20)"
     # a variant's own settings are its preset; a field a run predates counts as the preset's
     walk = resolve("maze/y", "disco-dance+walk-0.5").to_dict()
     assert run_label(walk) == "disco-dance+walk-0.5"
@@ -318,7 +318,7 @@ def fake_run(root, env, method, variant, coverage, steps, first_seed=0, **settin
     run.mkdir(parents=True)
     # a run made today records the growth rule it ran (one made before these settings ran the paper's)
     rule = {k: v for k, v in resolve(env, method).to_flat().items()
-            if k in ("growth_compare", "convergence_test", "growth_count", "stall_steps")}
+            if k in ("guide.growth_compare", "guide.convergence_test", "guide.growth_count", "guide.stall_steps")}
     config = {"env": env, "method": method, "variant": variant, "steps": steps, **rule, **settings}
     (run / "config.json").write_text(json.dumps(config))
     seeds = list(range(first_seed, first_seed + len(coverage)))

@@ -1,8 +1,12 @@
 """The UPSIDE horizon diagnostic reads a node's depth from its padded execution and cuts it."""
 
+import sys
+from pathlib import Path
+
 import numpy as np
 
-from discodance.eval import upside_horizon as horizon
+sys.path.insert(0, str(Path(__file__).parents[1] / "scripts"))
+import upside_horizon as horizon  # noqa: E402  (a script of the repository, not of the package)
 
 T, OWN, MAX_DEPTH = 5, 10, 4  # 4 ancestor slots of 5 steps, then 10 own steps
 

@@ -58,7 +58,7 @@ def measure(env_name: str, method: str, seeds: int, chunks: int, overrides: dict
     engine = build_engine(cfg, env)
     keys = jnp.stack([jax.random.PRNGKey(i) for i in range(seeds)])
     state = engine.warmup(engine.init(keys, jnp.full((seeds,), cfg.steps, jnp.int32)))
-    if cfg.grow:  # put a guide in place so that the guide reward is part of the timed work
+    if cfg.guide.grow:  # put a guide in place so that the guide reward is part of the timed work
         state, _ = engine.grow(state, jnp.ones((seeds,), bool), keys)
     t0 = time.perf_counter()
     state, _ = engine.chunk(state)

@@ -5,11 +5,13 @@ the defaults below, the paper's preset for the (method, environment) pair, then 
 user's ``--set key=value`` overrides. The resolved result is saved as ``config.json``
 in the run directory.
 
-The settings below are those of every method: the run, the environment, the SAC core, the
-skill set and DISCO-DANCE's guidance (which any method with a skill accuracy can use). A
-method's own settings are a dataclass in its module (``methods/<name>.py: Settings``), held
-in ``Config.own``, named ``<method>.<field>`` on the command line (``--set disdain.members=10``)
-and nested under the method's name in config.json.
+The settings below are those of every method: the run, the environment, the SAC core and the
+skill set. Two groups are nested: DISCO-DANCE's guidance (which any method with a skill accuracy
+can use), ``methods/guidance.py: GuideSettings`` in ``Config.guide``, named ``guide.<field>`` on
+the command line (``--set guide.epsilon=0.3``); and a method's own settings, a dataclass in its
+module (``methods/<name>.py: Settings``) in ``Config.own``, named ``<method>.<field>``
+(``--set disdain.members=10``). config.json nests each group under its name. Files and names of
+earlier versions are read through ``compat.py``.
 """
 
 from __future__ import annotations
@@ -21,10 +23,11 @@ import json
 import math
 from dataclasses import dataclass
 
-from discodance import methods
+from discodance import compat, methods
 from discodance.core.errors import ConfigError
-from discodance.skills.guide_selection import DENSITIES
-from discodance.skills.skillset import COMPARISONS, CONVERGENCE_TESTS, GROWTH_COUNTS, PRIORITIES
+from discodance.methods import guidance
+from discodance.methods.guidance import GuideSettings
+from discodance.skills.skillset import PRIORITIES
 
 
 @dataclass
@@ -100,57 +103,12 @@ class Config:
     fifo_length: int = 5
     """Episodes per skill over which its accuracy q(z|s_T) is averaged."""
 
-    # --- DISCO-DANCE guidance --------------------------------------------------------------
-    guide: bool = True
-    """Use the guide reward (Eq. 5). False gives DIAYN's reward."""
-    grow: bool = True
-    """Grow the skill set when most skills are discriminable."""
-    guide_coef: float = 1e-4
-    """alpha, the guide coefficient."""
-    epsilon: float = 0.5
-    """Accuracy threshold: skills with q(z|s_T) <= epsilon are unconverged (apprentices)."""
-    apprentice_weighting: bool = True
-    """Weight the guide reward by 1(q <= eps)(1 - q). False: every skill is an apprentice with
-    weight 1 (the paper's 'w/o guide coef' ablation, Table 2)."""
-    growth_threshold: int = 5
-    """rho: grow when fewer than rho skills are unconverged, by rho new skills."""
-    growth_compare: str = "<"
-    """Grow when the count of unconverged skills is '<' rho (the paper's "fewer than") or '<=' rho
-    (the release)."""
-    convergence_test: str = "mean"
-    """A skill is unconverged when the 'mean' of its last fifo_length accuracies is <= epsilon,
-    or when 'any' of them is (the release)."""
-    growth_count: str = "live"
-    """Which unconverged skills the growth rule counts: 'live', all of them; 'frozen', not those
-    converged at an earlier growth, for good (the release's converged marks)."""
-    stall_steps: int = 0
-    """The release's stall fallback (not in the paper): after more than this many env steps
-    without growth, with a guide chosen, grow if at most 2 rho skills are counted unconverged,
-    and raise rho by rho for good. 0 (the paper): off; the release: 250,000."""
     check_every: int = 10_000
-    """Training environment steps between checks of the growth rule."""
-    new_skill_init: str = "guide"
-    """New skills start as copies of the guide ('guide') or from their random init ('scratch')."""
-    walk_fraction: float = 0.2
-    """Random-walk length R as a fraction of T (the paper: 0.2). 0 is the 'w/o random walk'
-    ablation: the guide is chosen among the skills' terminal states."""
-    walk_repeats: int = 5
-    """M: rollouts per skill in a guide search."""
-    density: str = "knn"
-    """Density estimate for the guide search: knn, kde or cells."""
-    knn_k: int = 4
-    """Neighbours of the kNN density (4 others = the release's k = 5 counting the point itself)."""
-    kde_bandwidth: float = 0.0
-    """KDE bandwidth; 0 uses Scott's rule."""
-    cell_size: float = 0.5
-    """Cell side for the cell-count density."""
-    efficient_walk: bool = False
-    """Appendix B's efficient random walk: converged skills' episodes append R random steps
-    whose arrival states queue up for the next guide choice, instead of a separate search."""
-    walk_queue: int = 2000
-    """Arrival states kept for the efficient random walk."""
-    kl_clamp: bool = False
-    """Release quirk: clamp the KL to [1, 100] and set values below 10 to 1."""
+    """Training environment steps between checks of the growth rule (and between the host's logs)."""
+
+    # --- DISCO-DANCE's guidance (methods/guidance.py: GuideSettings) --------------------------
+    guide: GuideSettings = dataclasses.field(default_factory=GuideSettings)
+    """The guidance settings, ``guide.<field>``: the guide reward, growth, the guide search."""
 
     # --- downstream finetuning (docs/finetuning.md; `discodance finetune` sets these) -----------
     task: str = ""
@@ -189,8 +147,10 @@ class Config:
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict:
-        """As config.json holds it: the shared settings, then the method's own under its name."""
+        """As config.json holds it: the shared settings, the guidance settings under ``guide``,
+        then the method's own under its name."""
         values = {name: getattr(self, name) for name in FIELDS}
+        values[GUIDE] = dataclasses.asdict(self.guide)
         if self.own is not None:
             values[self.method] = dataclasses.asdict(self.own)
         return values
@@ -210,7 +170,7 @@ class Config:
         if not isinstance(found, int) or found > CONFIG_FORMAT:
             raise ConfigError(f"format {found!r} is not one this version of discodance reads (it reads "
                               f"{CONFIG_FORMAT} and earlier): upgrade discodance")
-        return build(migrate(values)).validated()
+        return build(compat.migrate(flatten(values))).validated()
 
     def validated(self) -> "Config":
         _validate(self)
@@ -218,85 +178,65 @@ class Config:
         return self
 
 
-FIELDS = {f.name: f for f in dataclasses.fields(Config) if f.name != "own"}
-# config.json's format: 2 writes its version ("format"), 1 (no "format") did not.
-CONFIG_FORMAT = 2
-CHOICES = {"priority": PRIORITIES, "density": DENSITIES,
-           "new_skill_init": ("guide", "scratch"), "growth_compare": COMPARISONS,
-           "convergence_test": CONVERGENCE_TESTS, "growth_count": GROWTH_COUNTS,
-           "init_critic": ("trunk", "all-but-last")}
-# Settings of one method, named <method>_<field> before they moved into the method's module.
-LEGACY = {f"{m.name}_{f.name}": f"{m.name}.{f.name}" for m in methods.REGISTRY.values() if m.Settings
-          for f in dataclasses.fields(m.Settings)}
+GUIDE = "guide"  # the guidance settings' group
+FIELDS = {f.name: f for f in dataclasses.fields(Config) if f.name not in ("own", GUIDE)}
+# config.json's format: 3 nests the guidance settings, 2 a method's own (compat.py has the history).
+CONFIG_FORMAT = 3
+CHOICES = {"priority": PRIORITIES, "init_critic": ("trunk", "all-but-last")}
 
 
-def own_fields(method_name: str) -> dict:
-    settings = methods.get(method_name).Settings
+def group_settings(prefix: str):
+    """The settings dataclass of a nested group: ``guide`` or a method's (None if it has none)."""
+    return GuideSettings if prefix == GUIDE else methods.get(prefix).Settings
+
+
+def own_fields(prefix: str) -> dict:
+    """The fields of a nested group (``guide`` or a method's name) by name."""
+    settings = group_settings(prefix)
     return {} if settings is None else {f.name: f for f in dataclasses.fields(settings)}
+
+
+def _groups() -> list[str]:
+    return [GUIDE, *methods.REGISTRY]
 
 
 def all_names() -> list[str]:
     """Every setting's command-line name."""
-    return list(FIELDS) + [f"{m}.{f}" for m in methods.REGISTRY for f in own_fields(m)]
+    return list(FIELDS) + [f"{g}.{f}" for g in _groups() for f in own_fields(g)]
 
 
 def flatten(values: dict) -> dict:
     """config.json's layout -> command-line names: {"disdain": {"members": 40}} -> {"disdain.members": 40}."""
     flat = {}
     for key, value in values.items():
-        if isinstance(value, dict) and key in methods.REGISTRY:
+        if isinstance(value, dict):  # (no setting's value is a dict: a group)
             flat.update({f"{key}.{field}": v for field, v in value.items()})
         else:
             flat[key] = value
     return flat
 
 
-# Settings added after runs were made whose behaviour differs from the new default: such a run's
-# config.json lacks them and loads with the value it was made with.
-BEFORE_ADDED = {"upside.eval_horizon": "execution",  # UPSIDE was evaluated over its whole executions
-                # the growth rule was the paper's text, without the release's fallback (these are
-                # also Config's defaults)
-                "growth_compare": "<", "convergence_test": "mean", "growth_count": "live", "stall_steps": 0}
-
-
-def migrate(values: dict) -> dict:
-    """A config.json of an earlier version in this version's names (command-line layout): the
-    baselines' settings, once flat (``disdain_members``), become the method's own
-    (``disdain.members``); those of other methods than the run's, which that version wrote for
-    every run, are dropped; settings it lacks take the value it ran with (``BEFORE_ADDED``)."""
-    values = flatten(values)
-    values.pop("format", None)  # (config.json's version, not a setting)
-    method = values.get("method", Config.method)
-    out = {key: value for key, value in BEFORE_ADDED.items() if "." not in key or key.startswith(method + ".")}
-    for key, value in values.items():
-        if key in LEGACY:
-            if LEGACY[key].startswith(method + "."):
-                out[LEGACY[key]] = value
-        else:
-            out[key] = value
-    return out
-
-
 def build(values: dict) -> Config:
     """A Config from settings by name (either layout); unknown names are refused."""
     values = flatten(values)
     method = methods.get(values.get("method", Config.method))
-    own = {}
+    nested = {GUIDE: {}, method.name: {}}
     for key in [k for k in values if "." in k]:
         prefix, _, field = key.partition(".")
         check_keys({key: None})
-        if prefix != method.name:
+        if prefix not in nested:
             raise ConfigError(f"{key} is a setting of {prefix}, and this run's method is {method.name}; "
                               f"drop it or set --method {prefix}")
-        own[field] = values.pop(key)
+        nested[prefix][field] = values.pop(key)
     check_keys(values)
     for key, value in list(values.items()):
         values[key] = _typed(key, value, FIELDS[key].type)
-    settings = method.Settings
-    if settings is not None:
-        kinds = {f.name: f.type for f in dataclasses.fields(settings)}
-        own = {key: _typed(f"{method.name}.{key}", value, kinds[key]) for key, value in own.items()}
-    return Config(**values, own=settings(**own) if settings else None)
+    groups = {}
+    for prefix, given in nested.items():
+        settings = group_settings(prefix)
+        kinds = {} if settings is None else {f.name: f.type for f in dataclasses.fields(settings)}
+        groups[prefix] = settings and settings(**{k: _typed(f"{prefix}.{k}", v, kinds[k]) for k, v in given.items()})
+    return Config(**values, guide=groups[GUIDE], own=groups[method.name])
 
 
 def _typed(key: str, value, kind):
@@ -319,18 +259,18 @@ def _typed(key: str, value, kind):
 def field_docs() -> dict[str, str]:
     """Each setting's docstring (the string written under it in its class), by command-line name."""
     docs = {name: doc for name, doc in _docstrings(Config).items() if name in FIELDS}
-    for method in methods.REGISTRY.values():
-        if method.Settings:
-            docs.update({f"{method.name}.{name}": doc for name, doc in _docstrings(method.Settings).items()})
+    for prefix in _groups():
+        if group_settings(prefix):
+            docs.update({f"{prefix}.{name}": doc for name, doc in _docstrings(group_settings(prefix)).items()})
     return docs
 
 
 def defaults() -> dict:
     """Every setting's default by command-line name."""
     values = {name: getattr(Config, name) for name in FIELDS}
-    for method in methods.REGISTRY.values():
-        if method.Settings:
-            values.update({f"{method.name}.{k}": v for k, v in dataclasses.asdict(method.Settings()).items()})
+    for prefix in _groups():
+        if group_settings(prefix):
+            values.update({f"{prefix}.{k}": v for k, v in dataclasses.asdict(group_settings(prefix)()).items()})
     return values
 
 
@@ -345,19 +285,20 @@ def _docstrings(cls) -> dict[str, str]:
 
 
 def _known(key: str) -> bool:
-    method, dot, field = key.partition(".")
+    prefix, dot, field = key.partition(".")
     if not dot:
         return key in FIELDS
-    return method in methods.REGISTRY and field in own_fields(method)
+    return prefix in _groups() and field in own_fields(prefix)
 
 
 def check_keys(values: dict) -> None:
     """Refuse unknown setting names, naming the closest known ones."""
     for key in values:
-        if key in LEGACY:
-            raise ConfigError(f"setting {key!r} is now called {LEGACY[key]!r}")
+        if key in compat.RENAMED:  # (the command line and the API translate them first)
+            raise ConfigError(f"setting {key!r} is now called {compat.RENAMED[key]!r}")
         if not _known(key):
-            close = difflib.get_close_matches(key, all_names(), n=3)
+            close = difflib.get_close_matches(key, all_names() + list(compat.RENAMED), n=3)  # (old names too)
+            close = list(dict.fromkeys(compat.current_name(name) for name in close))
             hint = f" Did you mean {' or '.join(close)}?" if close else ""
             raise ConfigError(f"unknown setting {key!r}.{hint} See `discodance train --list-settings`.")
 
@@ -366,8 +307,8 @@ def field_type(key: str) -> str:
     """The type's name of a setting: 'int', 'float', 'bool' or 'str'."""
     check_keys({key: None})
     if "." in key:
-        method, _, field = key.partition(".")
-        kind = own_fields(method)[field].type
+        prefix, _, field = key.partition(".")
+        kind = own_fields(prefix)[field].type
     else:
         kind = FIELDS[key].type
     return kind if isinstance(kind, str) else kind.__name__
@@ -397,13 +338,15 @@ def parse_value(key: str, text: str):
 
 
 def apply_overrides(values: dict, pairs: list[str]) -> dict:
-    """Apply ``key=value`` strings to a dict of settings."""
+    """Apply ``key=value`` strings to a dict of settings (a setting's old name, ``epsilon=0.3``,
+    as its current one, ``guide.epsilon``)."""
     out = dict(values)
     for pair in pairs:
         if "=" not in pair:
             raise ConfigError(f"--set takes key=value, got {pair!r}")
         key, text = pair.split("=", 1)
-        out[key.strip()] = parse_value(key.strip(), text.strip())
+        key = compat.current_name(key.strip())
+        out[key] = parse_value(key, text.strip())
     return out
 
 
@@ -440,47 +383,39 @@ def _validate(cfg: Config) -> None:
         if kind == "int":
             limit, why = LIMITS.get(name, INT_LIMIT)
             need(value <= limit, f"{name}={value:,} is more than {limit:,}: {why}")
-    if cfg.own is not None:
-        for field in dataclasses.fields(cfg.own):
-            value, kind = getattr(cfg.own, field.name), field.type if isinstance(field.type, str) else field.type.__name__
+    for prefix, group in ((GUIDE, cfg.guide), (cfg.method, cfg.own)):
+        for field in dataclasses.fields(group) if group is not None else ():
+            value, kind = getattr(group, field.name), field.type if isinstance(field.type, str) else field.type.__name__
             if kind == "float":
-                need(math.isfinite(value), f"{cfg.method}.{field.name}={value!r}: must be a finite number")
+                need(math.isfinite(value), f"{prefix}.{field.name}={value!r}: must be a finite number")
             if kind == "int":
-                need(value <= INT_LIMIT[0], f"{cfg.method}.{field.name}={value:,} is more than {INT_LIMIT[0]:,}: "
+                need(value <= INT_LIMIT[0], f"{prefix}.{field.name}={value:,} is more than {INT_LIMIT[0]:,}: "
                                             f"{INT_LIMIT[1]}")
 
     for name, choices in CHOICES.items():
         need(getattr(cfg, name) in choices, f"{name}={getattr(cfg, name)!r} is not one of {', '.join(choices)}")
     for name in ("seeds", "steps", "hidden_dim", "batch_size", "replay_size", "update_every", "skills",
-                 "max_skills", "fifo_length", "check_every", "walk_repeats", "knn_k", "eval_every",
-                 "eval_episodes", "checkpoint_every", "walk_queue", "growth_threshold"):
+                 "max_skills", "fifo_length", "check_every", "eval_every", "eval_episodes", "checkpoint_every"):
         need(getattr(cfg, name) >= 1, f"{name} must be at least 1, got {getattr(cfg, name)}")
-    for name in ("lr", "tau", "cell_size"):
+    for name in ("lr", "tau"):
         need(getattr(cfg, name) > 0, f"{name} must be positive, got {getattr(cfg, name)}")
     need(cfg.seed >= 0, f"seed must be non-negative, got {cfg.seed}")
-    need(not cfg.task or not (cfg.guide or cfg.grow),
+    need(not cfg.task or not guidance.wanted(cfg),
          f"task={cfg.task!r}: a finetuning run trains one skill on the task's reward, without guidance or "
-         f"growth (set guide=false grow=false, as `discodance finetune` does)")
+         f"growth (set guide.reward=false guide.grow=false, as `discodance finetune` does)")
     need(not cfg.init_from or cfg.task, "init_from is for finetuning runs: set a task too (`discodance finetune`)")
     need(cfg.success_radius > 0 and cfg.select_episodes >= 1,
          "success_radius must be positive and select_episodes at least 1")
     need(0 <= cfg.discount < 1, f"discount must lie in [0, 1), got {cfg.discount}")
-    need(0 < cfg.epsilon < 1, f"epsilon must lie in (0, 1), got {cfg.epsilon}")
     need(cfg.tau <= 1, f"tau must be at most 1, got {cfg.tau}")
-    need(cfg.entropy_coef >= 0 and cfg.guide_coef >= 0, "entropy_coef and guide_coef must be non-negative")
+    need(cfg.entropy_coef >= 0, f"entropy_coef must be non-negative, got {cfg.entropy_coef}")
     need(not cfg.entropy_tuning or cfg.entropy_coef > 0,
          "entropy_tuning starts beta at entropy_coef, which must then be positive (e.g. entropy_coef=0.1)")
     need(cfg.priority_floor >= 0, f"priority_floor must be non-negative, got {cfg.priority_floor}")
-    need(cfg.stall_steps >= 0, f"stall_steps must be non-negative (0 turns the fallback off), got {cfg.stall_steps}")
-    need(not cfg.stall_steps or (cfg.guide and cfg.grow),
-         "stall_steps is a fallback of guided growth: it needs guide=true and grow=true (or set stall_steps=0)")
-    need(cfg.walk_fraction >= 0, f"walk_fraction must be non-negative, got {cfg.walk_fraction}")
-    need(cfg.seed_steps >= 0 and cfg.episode_length >= 0 and cfg.action_range >= 0 and cfg.kde_bandwidth >= 0,
-         "seed_steps, episode_length, action_range and kde_bandwidth must be non-negative")
+    need(cfg.seed_steps >= 0 and cfg.episode_length >= 0 and cfg.action_range >= 0,
+         "seed_steps, episode_length and action_range must be non-negative")
     need(cfg.skills >= 2, f"skills must be at least 2 (a discriminator needs two skills), got {cfg.skills}")
     need(cfg.skills <= cfg.max_skills,
          f"skills={cfg.skills} exceeds max_skills={cfg.max_skills}; raise max_skills")
     need(cfg.batch_size <= cfg.replay_size, "batch_size must not exceed replay_size")
-    need(not cfg.efficient_walk or cfg.walk_fraction > 0,
-         "efficient_walk needs a random walk: set walk_fraction > 0")
-    need(not cfg.efficient_walk or cfg.guide, "efficient_walk is a way to choose the guide: it needs guide=true")
+    guidance.check(cfg.guide, need)

@@ -41,7 +41,7 @@ def run_figures(run: Run, rollouts: dict, out: Path) -> list[Path]:
     titles = [f"seed {s}: {c:.1f}% coverage, {int(a.sum())} skills"
               for s, c, a in zip(run.seeds, rollouts["coverage"], rollouts["active"])]
     what, hints = methods.get(run.cfg.method).figure_hints(run.cfg)
-    if run.cfg.guide and (np.asarray(rollouts["guides"]) < 0).all():
+    if run.cfg.guide.reward and (np.asarray(rollouts["guides"]) < 0).all():
         what = "(no guide chosen)"
     written = [plots.skills_figure(run.env, rollouts["positions"], rollouts["active"], rollouts["guides"], titles,
                                    out / rundir.SKILLS_FIGURE, suptitle=f"{run.cfg.method} on {run.cfg.env} after "

@@ -26,7 +26,8 @@ import time
 import uuid
 from pathlib import Path
 
-from discodance.config import apply_overrides
+from discodance.compat import current_name
+from discodance.config import GUIDE, apply_overrides
 from discodance.core import rundir
 from discodance.core.extras import need
 from discodance.core.errors import EXIT_INTERRUPTED as INTERRUPTED, ConfigError, RunFileError
@@ -112,10 +113,10 @@ def expand(methods: list[str], envs: list[str], seeds: int, seeds_per_run: int |
 
 
 def _applies(pair: str, method: str) -> bool:
-    """Whether ``--set key=value`` is for runs of ``method``: a shared setting is for every run,
-    a method's own (``disdain.members=3``) for that method's runs only."""
-    key = pair.partition("=")[0].strip()
-    return "." not in key or key.partition(".")[0] == method
+    """Whether ``--set key=value`` is for runs of ``method``: a shared setting (the guidance
+    settings too) is for every run, a method's own (``disdain.members=3``) for that method's runs only."""
+    prefix, dot, _ = current_name(pair.partition("=")[0].strip()).partition(".")
+    return not dot or prefix in (GUIDE, method)
 
 
 def run_state(run_dir: Path, steps: int | None = None) -> str:

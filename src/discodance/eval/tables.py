@@ -23,8 +23,9 @@ from discodance.core.types import actions_name
 from discodance.eval import paper, stats
 from discodance.eval.summary import at_budget, evaluations, mean_std, skip_broken
 from discodance import methods
-from discodance.config import build, flatten, migrate
-from discodance.presets import run_label
+from discodance.compat import migrate
+from discodance.config import build, flatten
+from discodance.presets import Label, run_label, split_method
 
 
 @dataclass
@@ -110,7 +111,7 @@ def _collect_run(cells: dict, path: Path, at: int | None, actions: str) -> None:
     if not chosen:
         return
     maze = config["env"].partition("/")[2] if config["env"].startswith("maze/") else config["env"]
-    label = run_label(config) + (" [whole executions]" if horizon == "execution" else "")
+    label = run_label(config, horizon)
     cell = cells.setdefault((maze, label), Cell({}, paper.BUDGET.get(maze, config["steps"])))
     for seed, (steps, coverage, reach) in chosen.items():
         cell.add(seed, steps, coverage, reach)
@@ -118,14 +119,14 @@ def _collect_run(cells: dict, path: Path, at: int | None, actions: str) -> None:
 
 def own_actions(config: dict) -> str:
     """The protocol of a run's own evaluations (its coverage.csv, its eval.json's top level)."""
-    flat = flatten(migrate(config))
+    flat = migrate(flatten(config))
     return actions_name(flat.get("eval_deterministic"))
 
 
 def horizon_of(config: dict) -> str:
     """How far a run's evaluation rollouts went, as its method says (``Method.eval_horizon``):
     "episode", or UPSIDE's "execution"."""
-    cfg = build(migrate(config))  # (not validated: a table reads runs of every version as they were made)
+    cfg = build(migrate(flatten(config)))  # (not validated: a table reads runs of every version as they were made)
     return methods.get(cfg.method).eval_horizon(cfg)
 
 
@@ -226,7 +227,7 @@ _LATEX_SPECIAL = {"\\": r"\textbackslash{}", "_": r"\_", "&": r"\&", "%": r"\%",
 
 
 def latex_text(text: str) -> str:
-    """Plain text (a run's label, e.g. ``disco-dance (stall_steps=250000)``) as LaTeX source."""
+    """Plain text (a run's label, e.g. ``disco-dance (guide.stall_steps=250000)``) as LaTeX source."""
     return "".join(_LATEX_SPECIAL.get(c, c) for c in text)
 
 
@@ -253,16 +254,16 @@ def _maze_name(maze: str) -> str:
 
 # The growth rule DISCO-DANCE's rows are also shown under: the paper's text, the default's before
 # it became the release's (docs/presets.md, "The growth rule"); each row beside the paper's number.
-OLD_RULE = " [paper-rule]"
+OLD_RULE = "paper-rule"
 
 
 def _table1_spec(cells, mean_cells):
     if not any(maze in paper.TABLE1_MAZES for maze, _ in set(cells) | set(mean_cells or {})):
         return None
-    rows = {m: paper.NAMES[m] for m in paper.TABLE1_METHODS}
-    rows["disco-dance" + OLD_RULE] = paper.NAMES["disco-dance"] + " (the paper's text of the growth rule)"
+    rows = {Label(m): paper.NAMES[m] for m in paper.TABLE1_METHODS}
+    rows[Label("disco-dance", rule=OLD_RULE)] = paper.NAMES["disco-dance"] + " (the paper's text of the growth rule)"
     cols = {m: _maze_name(m) for m in paper.TABLE1_MAZES}
-    return rows, cols, lambda r, c: paper.TABLE1.get(r.removesuffix(OLD_RULE), {}).get(c)
+    return rows, cols, lambda r, c: paper.TABLE1.get(r.method, {}).get(c)
 
 
 def table1(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
@@ -273,9 +274,10 @@ def table1(cells, latex: bool = False, mean_cells: dict | None = None) -> str | 
 def _table2_spec(cells, mean_cells):
     if not any(maze == "bottleneck" for maze, _ in set(cells) | set(mean_cells or {})):
         return None
-    rows = dict(paper.TABLE2_ROWS)
-    rows.update({k + OLD_RULE: v + " (the paper's growth rule)" for k, v in paper.TABLE2_ROWS.items() if k != "diayn"})
-    return rows, {"bottleneck": "Bottleneck"}, lambda r, c: paper.TABLE2.get(r.removesuffix(OLD_RULE))
+    rows = {Label(*split_method(k)): v for k, v in paper.TABLE2_ROWS.items()}
+    rows.update({Label(*split_method(k), rule=OLD_RULE): v + " (the paper's growth rule)"
+                 for k, v in paper.TABLE2_ROWS.items() if k != "diayn"})
+    return rows, {"bottleneck": "Bottleneck"}, lambda r, c: paper.TABLE2.get(r.preset)
 
 
 def table2(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
@@ -288,15 +290,7 @@ def _rendered(spec, cells, latex, mean_cells) -> str | None:
 
 
 # The CPU-sized presets of the Ant and DMC runs (presets.VARIANTS): their rows are named as such.
-CPU_VARIANTS = {"+cpu": "cpu preset", "+cpu-protocol": "CPU protocol"}
-
-
-def _base(label: str) -> str:
-    """A row's method without its CPU preset: ``diayn+cpu-protocol`` -> ``diayn``."""
-    for suffix in sorted(CPU_VARIANTS, key=len, reverse=True):
-        if label.endswith(suffix):
-            return label[: -len(suffix)]
-    return label
+CPU_VARIANTS = {"cpu": "cpu preset", "cpu-protocol": "CPU protocol"}
 
 
 def _ant_rows(cells, methods, names, mazes) -> dict:
@@ -305,13 +299,13 @@ def _ant_rows(cells, methods, names, mazes) -> dict:
     labels = {label for maze, label in cells if maze in mazes}
     rows = {}
     for m in methods:
-        rows[m] = names[m]
-        for suffix, what in CPU_VARIANTS.items():
-            if m + suffix in labels:
-                rows[m + suffix] = f"{names[m]} ({what})"
-    for suffix, what in {"": "", **CPU_VARIANTS}.items():
-        if "random" + suffix in labels:
-            rows["random" + suffix] = "uniform random actions" + (f" ({what})" if what else "")
+        rows[Label(m)] = names[m]
+        for variant, what in CPU_VARIANTS.items():
+            if Label(m, variant) in labels:
+                rows[Label(m, variant)] = f"{names[m]} ({what})"
+    for variant, what in {"": "", **CPU_VARIANTS}.items():
+        if Label("random", variant) in labels:
+            rows[Label("random", variant)] = "uniform random actions" + (f" ({what})" if what else "")
     return rows
 
 
@@ -320,7 +314,7 @@ def _table1b_spec(cells, mean_cells):
         return None
     rows = _ant_rows(cells, paper.TABLE1_METHODS, paper.NAMES, paper.ANT_MAZES)
     cols = {m: "Ant " + m.partition("/")[2].capitalize().replace("Pi", "Π") for m in paper.ANT_MAZES}
-    return rows, cols, lambda r, c: paper.TABLE1B.get(_base(r), {}).get(c)
+    return rows, cols, lambda r, c: paper.TABLE1B.get(r.method, {}).get(c)
 
 
 def table1b(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
@@ -330,10 +324,10 @@ def table1b(cells, latex: bool = False, mean_cells: dict | None = None) -> str |
 
 
 def _table3_spec(cells, mean_cells):
-    if not any(maze == "ant/pi" and _base(label) in paper.TABLE3 for maze, label in cells):
-        return None
     rows = _ant_rows(cells, paper.TABLE3_ROWS, paper.TABLE3_ROWS, ("ant/pi",))
-    return rows, {"ant/pi": "Ant Π"}, lambda r, c: paper.TABLE3.get(_base(r))
+    if not any(("ant/pi", row) in cells for row in rows if row.method in paper.TABLE3):
+        return None
+    return rows, {"ant/pi": "Ant Π"}, lambda r, c: paper.TABLE3.get(r.method)
 
 
 def table3(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
@@ -341,19 +335,22 @@ def table3(cells, latex: bool = False, mean_cells: dict | None = None) -> str | 
     return _rendered(_table3_spec(cells, mean_cells), cells, latex, mean_cells)
 
 
-def _in_paper_tables(maze: str, label: str) -> bool:
-    base = label.removesuffix(OLD_RULE)
-    ant = _base(label)
-    return (maze in paper.TABLE1_MAZES and (label in paper.TABLE1_METHODS or base == "disco-dance")) or \
-        (maze == "bottleneck" and base in paper.TABLE2_ROWS) or \
-        (maze in paper.ANT_MAZES and (ant in paper.TABLE1_METHODS or ant == "random")) or \
-        (maze == "ant/pi" and ant in paper.TABLE3)
+def _shown_in_paper_tables(cells, mean_cells=None) -> set:
+    """The (maze, label) keys of ``cells`` that a paper table shows."""
+    shown = set()
+    for _, make_spec in PAPER_TABLES:
+        spec = make_spec(cells, mean_cells)
+        if spec is not None:
+            rows, columns, _ = spec
+            shown |= {(col, row) for col in columns for row in rows}
+    return shown & set(cells)
 
 
 def others(cells, latex: bool = False, mean_cells: dict | None = None) -> str | None:
     """Every cell neither paper table shows (other variants, changed settings, user mazes),
     ours only; None when there is none."""
-    keys = [key for key in cells if not _in_paper_tables(*key)]
+    shown = _shown_in_paper_tables(cells, mean_cells)
+    keys = [key for key in cells if key not in shown]
     if not keys:
         return None
     rows = {label: label for label in sorted({label for _, label in keys})}

@@ -55,13 +55,13 @@ class Method:
         if self.Settings is not None:
             require_positive_ints(cfg.own, self.name, self.zero_allowed)
         if not self.discrete:
-            require(not (cfg.guide or cfg.grow), f"{self.name} has continuous skills: guidance and growth need "
-                                                 f"discrete skills (set guide=false grow=false)")
+            require(not (cfg.guide.reward or cfg.guide.grow), f"{self.name} has continuous skills: guidance and growth need "
+                                                 f"discrete skills (set guide.reward=false guide.grow=false)")
         elif not self.objective_type.tracks_accuracy:
-            require(not (cfg.guide or cfg.grow),
+            require(not (cfg.guide.reward or cfg.guide.grow),
                     f"{self.name} has no skill accuracy q(z|s), which guidance and growth need to find "
                     f"unconverged skills: use {self.name}-disco (with a discriminator beside it), or set "
-                    f"guide=false grow=false")
+                    f"guide.reward=false guide.grow=false")
 
     def objective(self, cfg, feature_dim: int, capacity: int, features):
         """The skill objective, on ``features(obs)`` of dimension ``feature_dim``."""
@@ -99,20 +99,22 @@ class Method:
 
     def figure_hints(self, cfg, pieces=None) -> tuple[str, dict]:
         """What the skills figure's title adds, and keyword arguments for drawing each skill."""
-        return ("(guide skill in bold red)" if cfg.guide else ""), {}
+        return ("(guide skill in bold red)" if cfg.guide.reward else ""), {}
 
 
 def fixed_skill_set(level: str) -> dict:
     """A fixed set of skills, sampled uniformly (the paper's baselines)."""
     n = GROUPS[level].fixed_skills
-    return {"skills": n, "max_skills": n, "guide": False, "grow": False, "priority": "uniform"}
+    return {"skills": n, "max_skills": n, "guide.reward": False, "guide.grow": False, "priority": "uniform"}
 
 
 # The growth rule (skills/skillset.py: GrowthRule) as the paper's text reads it, and as the authors'
 # release has it (docs/presets.md, "The growth rule"). The release's, from its 10 initial skills,
 # is the one that reproduces the paper's Table 1(a) on W and S (results/growth-rule-2M/): the default.
-PAPER_RULE = {"growth_compare": "<", "convergence_test": "mean", "growth_count": "live", "stall_steps": 0}
-RELEASE_RULE = {"growth_compare": "<=", "convergence_test": "any", "growth_count": "frozen", "stall_steps": 250_000}
+PAPER_RULE = {"guide.growth_compare": "<", "guide.convergence_test": "mean", "guide.growth_count": "live",
+              "guide.stall_steps": 0}
+RELEASE_RULE = {"guide.growth_compare": "<=", "guide.convergence_test": "any", "guide.growth_count": "frozen",
+                "guide.stall_steps": 250_000}
 
 
 def guided_skill_set(level: str) -> dict:
@@ -120,6 +122,6 @@ def guided_skill_set(level: str) -> dict:
     growth rule; from the release's 10 skills on the 2D mazes and DMC (there with the guide
     found by the efficient random walk, App. B, D.3), from the paper's 30 on the Ant mazes and
     any Gymnasium environment."""
-    own = {"skills": 10} if level in MAZE_GROUPS else {"skills": 10, "efficient_walk": True} if level == "dmc" else {}
-    return {"skills": 30, "max_skills": 100, "guide": True, "grow": True, "priority": "proportional",
+    own = {"skills": 10} if level in MAZE_GROUPS else {"skills": 10, "guide.efficient_walk": True} if level == "dmc" else {}
+    return {"skills": 30, "max_skills": 100, "guide.reward": True, "guide.grow": True, "priority": "proportional",
             **RELEASE_RULE, **own}

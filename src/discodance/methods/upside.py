@@ -221,6 +221,23 @@ class UpsideLoop:
             0, n, lambda i, es: self._ancestor_part(state, path[i], es, keys[i])[0], env_state)
         return env_state, n
 
+    def _directed_then_diffusing(self, random_actions: bool):
+        """A node's own part as the replay gets it: its policy for the directed steps, uniform
+        random actions for the diffusing ones (all random while ``random_actions``)."""
+        p = self.p
+
+        def policy(agent, obs, z, t, k):
+            k_act, k_random = jax.random.split(k)
+            random = p.random_action(k_random)
+            if random_actions:
+                return random
+            return jnp.where(t >= self.directed, random, act(agent.actor, obs, z, k_act, p.r))
+        return policy
+
+    def _diffusing(self, t):
+        """The replay's mark of a diffusing step, which UPSIDE's discriminator reads."""
+        return {DIFFUSING: t >= self.directed}
+
     def episode(self, state, random_actions: bool, learn: bool):
         p = self.p
         live = state.env_steps < state.budget
@@ -230,7 +247,7 @@ class UpsideLoop:
         env_state, n_ancestors = self._run_ancestors(state, p.env.reset(k_reset), node, k_path)
         env_state, agent, objective, replay, sums, n_updates = p.segment(
             state, env_state, node, self.segment_length, (k_steps, k_rest), live, random_actions, learn,
-            directed=self.directed, skills=view)
+            policy=self._directed_then_diffusing(random_actions), marks=self._diffusing, skills=view)
         q_final = p.objective.accuracy(objective, env_state.obs, node, view)
         skills = sk.record_episode(state.skills, node, q_final)
         steps = n_ancestors * self.directed + self.segment_length
@@ -423,12 +440,12 @@ class UpsideMethod(Method):
     def preset(self, level):
         # a tree of up to 100 nodes (the skills setting is unused); T = H = 50 on Ant, 125 on DMC (App. D.3)
         own = {"ant": {"upside": {"T": 50, "H": 50}}, "dmc": {"upside": {"T": 125, "H": 125}}}.get(level, {})
-        return {"skills": 2, "max_skills": 100, "guide": False, "grow": False, "priority": "uniform", **own}
+        return {"skills": 2, "max_skills": 100, "guide.reward": False, "guide.grow": False, "priority": "uniform", **own}
 
     def validate(self, cfg):
         s = cfg.own
-        require(not (cfg.guide or cfg.grow),
-                "upside grows its own tree: guidance and skill-set growth do not apply (set guide=false grow=false)")
+        require(not (cfg.guide.reward or cfg.guide.grow),
+                "upside grows its own tree: guidance and skill-set growth do not apply (set guide.reward=false guide.grow=false)")
         super().validate(cfg)
         require(0 < s.eta < 1, f"upside.eta must lie in (0, 1), got {s.eta}")
         require(s.n_start <= s.n_max <= cfg.max_skills,

@@ -50,7 +50,7 @@ def push(queue: WalkQueue, points, skill, keep) -> WalkQueue:
 
 
 class GuideBonus:
-    """The guide reward as an exploration term. ``apprentice_weighting=False`` is the paper's
+    """The guide reward as an exploration term. ``guide.apprentice_weighting=False`` is the paper's
     'w/o guide coef' ablation (weight 1 for every skill); ``kl_clamp`` the release's shaping."""
 
     def __init__(self, coef: float, epsilon: float, apprentice_weighting: bool = True, kl_clamp: bool = False):

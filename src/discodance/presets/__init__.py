@@ -9,7 +9,8 @@ from __future__ import annotations
 import difflib
 
 from discodance import methods
-from discodance.config import Config, build, check_keys, defaults, flatten, migrate
+from discodance.compat import current_name, migrate
+from discodance.config import Config, build, check_keys, defaults, flatten
 from discodance.core.errors import ConfigError
 from discodance.envs import group_of, maze_level
 from discodance.methods.base import PAPER_RULE, RELEASE_RULE
@@ -26,18 +27,18 @@ def paper_preset(method: str, env: str) -> dict:
 
 # The paper's ablations and variants as named presets (docs/presets.md): name -> settings.
 VARIANTS = {
-    "no-guide-coef": ({"apprentice_weighting": False}, "Table 2: every skill an apprentice, weight 1"),
-    "no-random-walk": ({"walk_fraction": 0.0}, "Table 2: the guide among terminal states"),
-    "scratch-init": ({"new_skill_init": "scratch"}, "App. E.3 (a): new skills from their random init"),
-    "kde": ({"density": "kde"}, "App. E.3 (c): KDE density for the guide search"),
-    "walk-0.1": ({"walk_fraction": 0.1}, "App. E.3 (d): random walk of 0.1 T"),
-    "walk-0.5": ({"walk_fraction": 0.5}, "App. E.3 (d): random walk of 0.5 T"),
-    "epsilon-0.3": ({"epsilon": 0.3}, "App. E.3 (e): accuracy threshold 0.3"),
-    "epsilon-0.7": ({"epsilon": 0.7}, "App. E.3 (e): accuracy threshold 0.7"),
-    "efficient-walk": ({"efficient_walk": True}, "App. B: the efficient random walk"),
-    "cells": ({"density": "cells"}, "App. C: cell-count density"),
-    "curriculum": ({"grow": True, "skills": 30, "max_skills": 100}, "App. E.4: a growing skill set (DIAYN, DISDAIN)"),
-    "release": ({"discount": 0.9801, "priority": "softmax", "kl_clamp": True, "skills": 10, "episode_length": 50,
+    "no-guide-coef": ({"guide.apprentice_weighting": False}, "Table 2: every skill an apprentice, weight 1"),
+    "no-random-walk": ({"guide.walk_fraction": 0.0}, "Table 2: the guide among terminal states"),
+    "scratch-init": ({"guide.new_skill_init": "scratch"}, "App. E.3 (a): new skills from their random init"),
+    "kde": ({"guide.density": "kde"}, "App. E.3 (c): KDE density for the guide search"),
+    "walk-0.1": ({"guide.walk_fraction": 0.1}, "App. E.3 (d): random walk of 0.1 T"),
+    "walk-0.5": ({"guide.walk_fraction": 0.5}, "App. E.3 (d): random walk of 0.5 T"),
+    "epsilon-0.3": ({"guide.epsilon": 0.3}, "App. E.3 (e): accuracy threshold 0.3"),
+    "epsilon-0.7": ({"guide.epsilon": 0.7}, "App. E.3 (e): accuracy threshold 0.7"),
+    "efficient-walk": ({"guide.efficient_walk": True}, "App. B: the efficient random walk"),
+    "cells": ({"guide.density": "cells"}, "App. C: cell-count density"),
+    "curriculum": ({"guide.grow": True, "skills": 30, "max_skills": 100}, "App. E.4: a growing skill set (DIAYN, DISDAIN)"),
+    "release": ({"discount": 0.9801, "priority": "softmax", "guide.kl_clamp": True, "skills": 10, "episode_length": 50,
                  **RELEASE_RULE},
                 "the authors' release's settings"),
     "release-rule": ({**RELEASE_RULE, "skills": 30}, "the release's growth rule, every piece of it, from the "
@@ -71,16 +72,16 @@ def settings_changed(config: dict) -> dict:
     """The settings of a run (its config.json, of any version) that differ from its preset, the
     method and variant on its environment: e.g. {"skills": 10} for a run made with ``--set
     skills=10``. Settings the run does not record count as the preset's, except those it predates
-    whose old behaviour differs from today's preset (``config.BEFORE_ADDED``: the growth rule's
+    whose old behaviour differs from today's preset (``compat.BEFORE_ADDED``: the growth rule's
     pieces, which were the paper's text)."""
-    config = flatten(migrate(config))
+    config = migrate(flatten(config))
     preset = resolve(config["env"], _preset_name(config)).to_flat()
     return {key: value for key, value in config.items()
             if key in preset and key not in BOOKKEEPING + protocol_settings() and value != preset[key]}
 
 
 def describe_settings(changed: dict) -> str:
-    """``{"skills": 10, "epsilon": 0.3}`` -> ``"epsilon=0.3, skills=10"``."""
+    """``{"skills": 10, "guide.epsilon": 0.3}`` -> ``"guide.epsilon=0.3, skills=10"``."""
     return ", ".join(f"{key}={value}" for key, value in sorted(changed.items()))
 
 
@@ -91,22 +92,48 @@ def describe_settings(changed: dict) -> str:
 RULE_VARIANTS = ("paper-rule", "release-rule", "release-rule-10")
 
 
-def run_label(config: dict) -> str:
+class Label(str):
+    """A run's name in tables and figures, ``method[+variant] [rule] (settings)``, that carries its
+    parts too, so that a table picks its rows by them rather than by reading the text. ``rule``: a
+    growth-rule variant other than the default's; ``changed``: the settings changed from the
+    preset, as ``describe_settings`` writes them; ``horizon``: "execution" for an UPSIDE run
+    evaluated over whole executions (" [whole executions]")."""
+    method: str
+    variant: str
+    rule: str
+    changed: str
+    horizon: str
+
+    def __new__(cls, method: str, variant: str = "", rule: str = "", changed: str = "", horizon: str = "episode"):
+        text = (method + (f"+{variant}" if variant else "") + (f" [{rule}]" if rule else "") +
+                (f" ({changed})" if changed else "") + (" [whole executions]" if horizon == "execution" else ""))
+        label = super().__new__(cls, text)
+        label.method, label.variant, label.rule, label.changed, label.horizon = method, variant, rule, changed, horizon
+        return label
+
+    @property
+    def preset(self) -> str:
+        """``method[+variant]``."""
+        return self.method + (f"+{self.variant}" if self.variant else "")
+
+
+def run_label(config: dict, horizon: str = "episode") -> Label:
     """A run's name in tables and figures: ``method[+variant]``, its growth rule in brackets
     where it is not the default's, then any settings it changed, e.g. ``disco-dance
-    (epsilon=0.3)``, so that such runs are never mixed into the preset's."""
+    (guide.epsilon=0.3)``, so that such runs are never mixed into the preset's; ``horizon`` as
+    ``Label``'s."""
     variant = config.get("variant") or ""
     if variant in RULE_VARIANTS:  # name the rule against the method's own preset
-        config = {**config, "variant": ""}
+        config, variant = {**config, "variant": ""}, ""
     changed = settings_changed(config)
     preset = resolve(config["env"], _preset_name(config)).to_flat()
     rule = ""
     for name in RULE_VARIANTS:
         target = {k: v for k, v in VARIANTS[name][0].items() if v != preset[k]}
         if target and target.items() <= changed.items():
-            rule, changed = f" [{name}]", {k: v for k, v in changed.items() if k not in target}
+            rule, changed = name, {k: v for k, v in changed.items() if k not in target}
             break
-    return _preset_name(config) + rule + (f" ({describe_settings(changed)})" if changed else "")
+    return Label(config["method"], variant, rule, describe_settings(changed) if changed else "", horizon)
 
 
 def split_method(name: str) -> tuple[str, str | None]:
@@ -131,7 +158,8 @@ def sources(env: str, method: str, overrides: dict | None = None) -> dict[str, s
     preset after a '+'), or 'set' (the caller's)."""
     method_name, variant = split_method(method)
     cfg = resolve(env, method, overrides)
-    preset, named, asked = flatten(paper_preset(method_name, env)), variant_settings(variant), flatten(overrides or {})
+    preset, named = flatten(paper_preset(method_name, env)), variant_settings(variant)
+    asked = {current_name(key) for key in flatten(overrides or {})}
     out = {}
     for key in cfg.to_flat():
         out[key] = ("set" if key in asked else "variant" if key in named else "preset" if key in preset
@@ -144,13 +172,15 @@ def resolve(env: str, method: str, overrides: dict | None = None) -> Config:
     a '+' in ``method`` (if any), then ``overrides``."""
     method, variant = split_method(method)
     methods.get(method)  # an unknown method is named before anything else
-    overrides = {**variant_settings(variant), "variant": variant or "", **(overrides or {})}
+    overrides = {current_name(k): v for k, v in {**variant_settings(variant), "variant": variant or "",
+                                                 **flatten(overrides or {})}.items()}
     check_keys(overrides)
-    values = {name: value for name, value in defaults().items() if "." not in name or name.startswith(method + ".")}
+    values = {name: value for name, value in defaults().items()
+              if "." not in name or name.partition(".")[0] in ("guide", method)}
     preset = paper_preset(method, env)
     values.update(preset)
     values.update(overrides)
-    fixed = not values["grow"] and preset.get("skills") == preset.get("max_skills")
+    fixed = not values["guide.grow"] and preset.get("skills") == preset.get("max_skills")
     if "max_skills" not in overrides and (values["skills"] > values["max_skills"] or fixed):
         values["max_skills"] = values["skills"]  # (a fixed skill set of another size stays a fixed set)
     return build(values).validated()

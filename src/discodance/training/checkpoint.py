@@ -16,23 +16,11 @@ from pathlib import Path
 import jax
 import numpy as np
 
+from discodance import compat
 from discodance.core.errors import CheckpointError
 from discodance.core.rundir import CHECKPOINT, PREVIOUS, replace_atomically
 
 _META = "__meta__"
-# State added after the first release of the format: a checkpoint without it resumes with the
-# initial value (zeros), which is what those runs had.
-_ADDED_LATER = (".skills.last_growth", ".skills.threshold_raise", ".skills.retired", ".budget")  # (the budget: set from the config)
-# Where earlier versions kept what now lives elsewhere in the state (new prefix -> old prefix):
-# the objective and the guide policy sat in the agent, the walk queue and UPSIDE's tree at the top.
-# (Before that, the discriminator was the agent's ``disc`` and ``disc_opt``.)
-_MOVED = ((".objective['params']", ".agent.disc"), (".objective['opt']", ".agent.disc_opt"),
-          (".objective", ".agent.objective"), (".guide.actor", ".agent.guide_actor"), (".guide.queue", ".queue"),
-          (".method_state.parent", ".skills.parent"), (".method_state", ".tree"))
-
-
-def _older_names(key: str) -> list[str]:
-    return [old + key[len(new):] for new, old in _MOVED if key.startswith(new)]
 
 
 def _key(path) -> str:
@@ -86,8 +74,8 @@ def load(path: Path, template) -> tuple[object, dict]:
         with np.load(path) as data:
             for p, leaf in leaves:
                 key = _key(p)
-                key = next((k for k in [key] + _older_names(key) if k in data), key)
-                if key not in data and key in _ADDED_LATER:
+                key = compat.stored_name(key, data)
+                if key not in data and key in compat.ADDED_LATER:
                     restored.append(np.zeros(leaf.shape, leaf.dtype))
                     continue
                 if key not in data:

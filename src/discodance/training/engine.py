@@ -116,11 +116,12 @@ class Pieces:
         return jax.random.uniform(key, (self.action_dim,), minval=-self.r, maxval=self.r)
 
     def segment(self, state: TrainState, env_state, z, n_steps, keys, live, random_actions: bool, learn: bool,
-                directed: int | None = None, skills=None, n_live=None):
+                policy=None, marks=None, skills=None, n_live=None):
         """``n_steps`` environment steps with skill z from ``env_state``, writing the replay,
-        one update every ``update_every`` steps. With ``directed`` set, steps from there on
-        take uniform random actions and are marked in the replay's one extra column
-        (UPSIDE's diffusing part). ``skills``: as ``learn``. ``n_live`` (traced int): only the
+        one update every ``update_every`` steps. Each step's action is ``policy(agent, obs, z, t,
+        key)`` (default: uniform random where ``random_actions``, else the SAC policy's sample);
+        ``marks(t)`` gives the step's values of the method's own replay columns (a method with
+        such columns passes it). ``skills``: as ``learn``. ``n_live`` (traced int): only the
         first n_live steps act, the rest hold the environment and write nothing (a segment of
         data-dependent length); the updates keep their pace of one per ``update_every`` steps.
 
@@ -132,25 +133,19 @@ class Pieces:
         metric_zeros = jax.tree.map(lambda x: jnp.zeros(x.shape, x.dtype), jax.eval_shape(
             self.learn, state, state.agent, state.objective, state.replay, k_rest, skills)[2])
 
+        def skill_policy(agent, obs, z, t, k):
+            return self.random_action(k) if random_actions else sac.act(agent.actor, obs, z, k, self.r)
+
         def env_step(env_state, agent, replay, t, k):
             obs = env_state.obs
-            k_act, k_random = jax.random.split(k) if directed is not None else (k, k)
-            random = self.random_action(k_random)
-            if random_actions:
-                a = random
-            else:
-                a = sac.act(agent.actor, obs, z, k_act, self.r)
-                if directed is not None:
-                    a = jnp.where(t >= directed, random, a)
+            a = (policy or skill_policy)(agent, obs, z, t, k)
             keep = live
             if n_live is None:
                 before, env_state = env_state, env.step(env_state, a)
             else:
                 keep = live & (t < n_live)
                 before, env_state = env_state, step_or_hold(env, env_state, a, t < n_live)
-            columns = {REWARD: env_state.reward}
-            if directed is not None:
-                columns[self.extra[0]] = t >= directed
+            columns = {REWARD: env_state.reward, **(marks(t) if marks else {})}
             if self.terminates:  # the terminal transition is kept, the held steps after it are not
                 keep = keep & ~before.ended
                 columns[TERMINAL] = env_state.terminal

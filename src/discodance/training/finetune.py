@@ -69,8 +69,8 @@ def finetune_config(pretrained: Config, task: str, init_from: str, steps: int | 
         raise ConfigError(f"finetuning {pretrained.method} is not supported: it trains with its own loop and has "
                           f"no finetuning loop")
     values = {**pretrained.to_dict(), "env": envs.task_env(pretrained.env, task), "task": task,
-              "init_from": init_from, "steps": steps or envs.family_of(pretrained.env)[0].finetune_steps, "guide": False, "grow": False,
-              "priority": "uniform", "stall_steps": 0, "efficient_walk": False, "variant": pretrained.variant,
+              "init_from": init_from, "steps": steps or envs.family_of(pretrained.env)[0].finetune_steps, "guide.reward": False, "guide.grow": False,
+              "priority": "uniform", "guide.stall_steps": 0, "guide.efficient_walk": False, "variant": pretrained.variant,
               "checkpoint_every": 50_000, "entropy_coef": ENTROPY_COEF, **EVALUATION, **(overrides or {})}
     return Config.from_dict(values)
 

@@ -51,12 +51,12 @@ def estimate(engine, keys, budgets) -> list[tuple[str, int, str]]:
     # an episode's random keys, drawn at once for its scan
     parts.append(("one episode's random keys", cfg.seeds * 2 * (engine.loop.segment_length + 1) * 2 * 4,
                   f"episode_length={engine.loop.segment_length}"))
-    if p.guidance and cfg.guide:
-        search = cfg.seeds * p.capacity * cfg.walk_repeats
+    if p.guidance and cfg.guide.reward:
+        search = cfg.seeds * p.capacity * cfg.guide.walk_repeats
         parts.append(("the guide search's rollouts and random walks",
                       3 * search * (p.T + 1 + p.guidance.walk_length) * p.disc_dim * _FLOAT + search * (p.obs_dim + 4 * cfg.hidden_dim) * _FLOAT,
-                      f"max_skills={cfg.max_skills} x walk_repeats={cfg.walk_repeats} x (episode_length={p.T} "
-                      f"+ walk_fraction={cfg.walk_fraction} x episode_length), seeds={cfg.seeds}"))
+                      f"max_skills={cfg.max_skills} x guide.walk_repeats={cfg.guide.walk_repeats} x (episode_length={p.T} "
+                      f"+ guide.walk_fraction={cfg.guide.walk_fraction} x episode_length), seeds={cfg.seeds}"))
     return parts
 
 

@@ -16,7 +16,10 @@ The rollouts store positions as float16 (for drawing): on the 5x5 mazes the whol
 give the run's own coverage exactly, on Bottleneck (coordinates up to 9.5) 1-2 buckets more
 per seed, points at a wall rounding onto it; compare the two rows with each other.
 
-    python -m discodance.eval.upside_horizon RUN_DIR [RUN_DIR ...]
+    python scripts/upside_horizon.py RUN_DIR [RUN_DIR ...]
+
+(A diagnostic of runs made before UPSIDE's evaluation horizon was a setting,
+``upside.eval_horizon``: runs today are evaluated at the episode length as they train.)
 """
 
 from __future__ import annotations
@@ -27,11 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
-from discodance import envs
+from discodance import compat
 from discodance.config import Config
 from discodance.core.rundir import CHECKPOINT, CONFIG, ROLLOUTS
 from discodance.eval.coverage import coverage, coverage_counts
 from discodance.eval.summary import mean_std
+from discodance.training.trainer import make_env
 
 
 def padded_slots(node_positions: np.ndarray, T: int, own: int) -> int:
@@ -67,15 +71,15 @@ def stored_depths(run_dir: Path):
     if not checkpoint.exists():
         return None
     z = np.load(checkpoint)
-    depth = ".method_state.depth" if ".method_state.depth" in z.files else ".tree.depth"  # (earlier versions)
-    return z[depth], z[".skills.active"]
+    return z[compat.stored_name(".method_state.depth", z.files)], z[".skills.active"]
 
 
-def cut_executions(cfg: Config, rollouts, stored=None, where: str = "") -> dict:
+def cut_executions(cfg: Config, run_dir: Path, rollouts, stored=None, where: str = "") -> dict:
     """Per seed: coverage of the whole executions, coverage and buckets with each execution cut
     to the episode length, and the longest execution; ``stored`` (``stored_depths``) checks the
-    depths read from the padding."""
-    env = envs.make(cfg.env)
+    depths read from the padding. ``run_dir``: the run, whose environment (a drawn maze's copy
+    of its map, its settings) the rollouts were made in."""
+    env = make_env(cfg, run_dir)
     T, H, max_depth = cfg.own.T, cfg.own.H, cfg.own.max_depth
     own = T + H
     out = {"full": [], "cut": [], "cut_buckets": [], "longest": [], "reachable": 0}
@@ -103,8 +107,8 @@ def main(run_dirs: list[str]) -> None:
         cfg = Config.from_dict(json.loads((run / CONFIG).read_text()))
         rollouts = np.load(run / ROLLOUTS)
         stored = stored_depths(run)
-        result = cut_executions(cfg, rollouts, stored, str(run))
-        length = envs.make(cfg.env).episode_length
+        result = cut_executions(cfg, run, rollouts, stored, str(run))
+        length = make_env(cfg, run).episode_length
         print(f"{run}: {cfg.env}, episode length {length}")
         print(f"  longest execution per seed (steps): {result['longest']}")
         print(f"  coverage, whole executions:   {_fmt(result['full'])}   (the run's own: {_fmt(rollouts['coverage'])})")
