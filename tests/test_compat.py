@@ -125,3 +125,17 @@ def test_a_run_directory_of_the_first_generation_loads_evaluates_and_resumes(cop
     assert main(["train", "--resume", str(copy), "--steps", "3500", "--no-progress"]) == 0
     assert json.loads((copy / rundir.PROVENANCE).read_text())["created"] is None
     assert json.loads((copy / rundir.CONFIG).read_text())["format"] == CONFIG_FORMAT  # resumed: rewritten as today's
+
+
+def test_each_generation_of_eval_json_reads_as_the_current_one():
+    from discodance.eval.tables import protocol_coverage
+    first = {"coverage": [50.0, 60.0], "env_steps": [1000, 1000], "deterministic": True}  # the run's own protocol
+    second = {**first, "seeds": [4, 5]}
+    third = {**second, "horizon": "execution",
+             "protocols": {"sampled": {"coverage": [70.0, 80.0]}, "policy-mean": {"coverage": [50.0, 60.0]}}}
+    read = [compat.eval_summary(s, first_seed=4, horizon="episode") for s in (first, second, third)]
+    assert [r["seeds"] for r in read] == [[4, 5]] * 3
+    assert [protocol_coverage(r, "policy-mean") for r in read] == [([50.0, 60.0], "episode")] * 2 + \
+        [([50.0, 60.0], "execution")]
+    assert [protocol_coverage(r, "sampled") for r in read] == [(None, "episode")] * 2 + [([70.0, 80.0], "execution")]
+    assert "protocols" not in first and "seeds" not in first  # (read, not changed)

@@ -12,6 +12,11 @@ config.json
      (``{"guide": {"reward": true, "epsilon": 0.5, ...}}``; ``--set guide.epsilon=0.3``).
   Settings added later whose default differs from what older runs did: ``BEFORE_ADDED``.
 
+eval.json
+  1. the run's own protocol alone (``coverage``, ``deterministic``), no ``seeds``;
+  2. with ``seeds``; 3. (current) with ``horizon`` and ``protocols``, the coverage under sampled
+  actions and under the policy mean. ``eval_summary`` reads each as the current one.
+
 checkpoint.npz
   Arrays moved within the state (``MOVED``), arrays added later (``ADDED_LATER``, which older runs
   had at zero); format 1 metadata records no writer (``training/trainer.py: check_writer`` takes it
@@ -25,6 +30,7 @@ from __future__ import annotations
 import dataclasses
 
 from discodance import methods
+from discodance.core.types import actions_name
 from discodance.methods.guidance import GuideSettings
 
 # ---------------------------------------------------------------------------- config.json
@@ -65,6 +71,22 @@ def migrate(values: dict) -> dict:
         if key in _METHOD_RENAMED and not _METHOD_RENAMED[key].startswith(method + "."):
             continue
         out[current_name(key)] = value
+    return out
+
+
+# ---------------------------------------------------------------------------- eval.json
+
+def eval_summary(summary: dict, first_seed: int, horizon: str) -> dict:
+    """An eval.json of any generation with what the current one holds: ``seeds`` (from the run's
+    first seed where it lacks them), ``horizon`` (``horizon``, the run's, where it does not say)
+    and in ``protocols`` the run's own evaluation, the top level's coverage under its actions
+    (``deterministic``), where it is not there already."""
+    out = dict(summary)
+    if not out.get("seeds"):
+        out["seeds"] = list(range(first_seed, first_seed + len(summary["coverage"])))
+    out.setdefault("horizon", horizon)
+    own = {actions_name(summary.get("deterministic")): {"coverage": summary["coverage"]}}
+    out["protocols"] = {**own, **summary.get("protocols", {})}
     return out
 
 

@@ -23,7 +23,7 @@ from discodance.core.types import actions_name
 from discodance.eval import paper, stats
 from discodance.eval.summary import at_budget, evaluations, mean_std, skip_broken
 from discodance import methods
-from discodance.compat import migrate
+from discodance.compat import eval_summary, migrate
 from discodance.config import build, flatten
 from discodance.presets import Label, run_label, split_method
 
@@ -98,11 +98,11 @@ def _collect_run(cells: dict, path: Path, at: int | None, actions: str) -> None:
     if at is None:
         summary = read_json(path)
         config = {**config, **_protocol(summary)}
-        coverage, horizon = protocol_coverage(summary, actions, horizon_of(config))
+        summary = eval_summary(summary, config.get("seed", 0), horizon_of(config))
+        coverage, horizon = protocol_coverage(summary, actions)
         if coverage is None or all(c is None for c in coverage):  # (no 2-D position, as on DMC)
             return
-        seeds = summary.get("seeds") or range(config.get("seed", 0), config.get("seed", 0) + len(coverage))
-        chosen = {seed: (steps, cov, steps) for seed, steps, cov in zip(seeds, summary["env_steps"], coverage)}
+        chosen = {seed: (steps, cov, steps) for seed, steps, cov in zip(summary["seeds"], summary["env_steps"], coverage)}
     else:
         if own_actions(config) != actions:
             return
@@ -130,15 +130,11 @@ def horizon_of(config: dict) -> str:
     return methods.get(cfg.method).eval_horizon(cfg)
 
 
-def protocol_coverage(summary: dict, actions: str, horizon: str) -> tuple[list[float] | None, str]:
+def protocol_coverage(summary: dict, actions: str) -> tuple[list[float] | None, str]:
     """An eval.json's coverage per seed under ``actions`` (None where it was not evaluated so),
-    and the horizon it was evaluated at (``horizon``, the run's, unless the eval.json says)."""
-    horizon = summary.get("horizon", horizon)
-    if actions in summary.get("protocols", {}):
-        entry = summary["protocols"][actions]
-        return entry["coverage"], entry.get("horizon", horizon)
-    own = actions_name(summary.get("deterministic"))
-    return (summary["coverage"] if own == actions else None), horizon
+    and the horizon it was evaluated at."""
+    entry = summary["protocols"].get(actions)
+    return (None, summary["horizon"]) if entry is None else (entry["coverage"], entry.get("horizon", summary["horizon"]))
 
 
 def _protocol(summary: dict) -> dict:
