@@ -139,3 +139,20 @@ def test_each_generation_of_eval_json_reads_as_the_current_one():
         [([50.0, 60.0], "execution")]
     assert [protocol_coverage(r, "sampled") for r in read] == [(None, "episode")] * 2 + [([70.0, 80.0], "execution")]
     assert "protocols" not in first and "seeds" not in first  # (read, not changed)
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("trained-run")
+def test_a_checkpoint_whose_writer_recorded_old_names_is_checked_by_them(copy, capsys):
+    path = copy / rundir.CHECKPOINT
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    meta = json.loads(bytes(arrays["__meta__"]).decode())
+    settings = meta["writer"]["settings"]
+    settings["epsilon"] = 0.9  # as format 2 recorded it, and not what config.json says
+    del settings["guide.epsilon"]
+    arrays["__meta__"] = np.frombuffer(json.dumps(meta).encode(), np.uint8)
+    np.savez(path, **arrays)
+    (copy / rundir.PREVIOUS).unlink(missing_ok=True)
+    assert main(["eval", str(copy)]) == 2
+    assert "guide.epsilon=0.9 in the checkpoint, 0.5 in config.json" in capsys.readouterr().err

@@ -20,7 +20,7 @@ eval.json
 checkpoint.npz
   Arrays moved within the state (``MOVED``), arrays added later (``ADDED_LATER``, which older runs
   had at zero); format 1 metadata records no writer (``training/trainer.py: check_writer`` takes it
-  as the config's).
+  as the config's), format 2's records its settings by the names of their day (``current_name``).
 
 Old setting names keep working on the command line and in the Python API too (``current_name``).
 """

@@ -22,7 +22,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from discodance import envs, methods
+from discodance import compat, envs, methods
 from discodance.config import Config
 from discodance.core import provenance, rundir
 from discodance.core.errors import CheckpointError, ConfigError, RunFileError, RunInterrupted, TrainingDiverged
@@ -217,7 +217,8 @@ def check_writer(path: Path, meta: dict, cfg: Config) -> None:
     if found.get("format", CHECKPOINT_FORMAT) > CHECKPOINT_FORMAT:
         raise CheckpointError(f"{path} was written by a newer version of discodance (format {found['format']}); "
                               f"upgrade discodance to read it")
-    have, written = learning_settings(cfg), found.get("settings") or {}
+    have = learning_settings(cfg)
+    written = {compat.current_name(key): value for key, value in (found.get("settings") or {}).items()}
     differ = [f"{key}={written[key]!r} in the checkpoint, {have[key]!r} in config.json"
               for key in sorted(have) if key in written and written[key] != have[key]]
     if differ:
