@@ -69,7 +69,7 @@ class Method:
 
     def guidance(self, pieces):
         """The skill set's growth and guidance (``methods/guidance.py``) where the config asks for
-        them (``guide``, ``grow``); None: a fixed skill set, or a method whose own loop grows."""
+        them (``guide.reward``, ``guide.grow``); None: a fixed skill set, or a method whose own loop grows."""
         return Guidance(pieces) if wanted(pieces.cfg) else None
 
     def make_loop(self, pieces):

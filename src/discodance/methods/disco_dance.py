@@ -3,7 +3,7 @@
 Its guidance is one module, ``methods/guidance.py``: the growth rule, the guide search by random
 walks and a density, the frozen guide policy, apprentices and new skills initialised from the
 guide; the guide reward is an exploration term of the update (``objectives/guide.py``). Its
-settings are the run config's (``guide``, ``grow`` and the guidance section,
+settings are the run config's guidance section (``guide.*``, ``methods/guidance.py: GuideSettings``;
 docs/algorithms/disco-dance.md), so the same parts guide any objective with an accuracy.
 """
 

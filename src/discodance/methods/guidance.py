@@ -14,7 +14,7 @@ When fewer than rho skills are unconverged (q(z|s_T) <= epsilon), the skill set 
 3. **Growth with guide initialisation**: rho new skills are added, their actor and critic rows
    copied from the guide's (``new_skill_init``).
 
-Without ``guide`` it is the growing skill set alone (the paper's curriculum baseline, App. E.4).
+Without ``reward`` (``guide.reward=false``) it is the growing skill set alone (the paper's curriculum baseline, App. E.4).
 A method uses it by the skill set's loop (``training/engine.py: SkillSetLoop``), which calls the
 hooks below; DISCO-DANCE, LSD + r_guide and METRA + r_guide do (``guided_skill_set`` presets), any
 method with a skill accuracy can (``--set guide.reward=true``). Its settings are ``GuideSettings``,
