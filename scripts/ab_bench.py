@@ -31,7 +31,7 @@ cfg = resolve("maze/bottleneck", sys.argv[1], {**apply_overrides({}, sys.argv[2:
 engine = make_engine(cfg, make_env(cfg))
 keys = jnp.stack([jax.random.PRNGKey(0)])
 state = engine.warmup(engine.init(keys, jnp.full((1,), cfg.steps, jnp.int32)))
-if cfg.guide.grow:  # a guide in place, so that the guide reward is part of the timed work
+if getattr(cfg.guide, "grow", getattr(cfg, "grow", False)):  # a guide in place, timed with the guide reward (either config layout)
     state, _ = engine.grow(state, jnp.ones((1,), bool), keys)
 state, _ = engine.chunk(state)
 jax.block_until_ready(state)
