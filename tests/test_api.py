@@ -12,6 +12,7 @@ import pytest
 import discodance
 from conftest import RUN
 from discodance.cli import main
+from discodance.config import CONFIG_FORMAT
 from discodance.core import rundir
 from discodance.core.errors import ConfigError
 
@@ -99,7 +100,7 @@ def test_a_run_names_its_versions_machine_and_command_and_a_changed_resume_says_
     made = record["created"]
     assert made["versions"]["jax"] == __import__("jax").__version__ and made["versions"]["discodance"]
     assert made["backend"] == "cpu" and made["cores"] >= 1 and made["cpu"] and made["command"]
-    assert json.loads((copy / rundir.CONFIG).read_text())["format"] == 2
+    assert json.loads((copy / rundir.CONFIG).read_text())["format"] == CONFIG_FORMAT
     made["versions"]["jax"] = "0.0.1"  # as if it had been made with another JAX
     made["cores"] = 512
     (copy / rundir.PROVENANCE).write_text(json.dumps(record))
