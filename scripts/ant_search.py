@@ -57,11 +57,14 @@ def main() -> None:
             minutes = ((run / "eval.json").stat().st_mtime - config.stat().st_mtime) / 60
             wall = f"{minutes:.0f} min" if minutes > 1 else "–"
         changed = describe_settings(settings_changed(values))
+        # a method without a discriminator (METRA) has no accuracies to show
+        accuracies = ("disc_accuracy", "skill_accuracy") if "disc_accuracy" in metrics[0] else (None, None)
         for steps in budgets:
-            if at(metrics, steps, "disc_accuracy") is None:
+            if at(metrics, steps, "env_steps") is None:
                 continue
-            print(f"| {run.name} | {changed} | {steps:,} | {fmt(at(metrics, steps, 'disc_accuracy'))} "
-                  f"| {fmt(at(metrics, steps, 'skill_accuracy'))} | {fmt(at(coverage, steps, 'coverage'), 1)} "
+            disc, skill = (fmt(at(metrics, steps, c)) if c else "–" for c in accuracies)
+            print(f"| {run.name} | {changed} | {steps:,} | {disc} "
+                  f"| {skill} | {fmt(at(coverage, steps, 'coverage'), 1)} "
                   f"| {final if steps == budgets[-1] or steps >= max(r['env_steps'] for r in metrics) else ''} "
                   f"| {growths} | {'yes' if guided else 'no'} | {wall} |")
 
