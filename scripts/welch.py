@@ -4,12 +4,17 @@ between a cell and a published mean ± std over n seeds (discodance.eval.stats, 
 
     python scripts/welch.py RUN_DIR [RUN_DIR ...] -- RUN_DIR [RUN_DIR ...]
     python scripts/welch.py RUN_DIR [RUN_DIR ...] -- paper:MEAN,STD,N
+    python scripts/welch.py --actions policy-mean RUN_DIR ... -- RUN_DIR ...   (the coverage under
+        that protocol, from eval.json's protocols; default: sampled)
 """
 import json
 import sys
 from pathlib import Path
 
+from discodance.compat import eval_summary
 from discodance.eval.stats import describe, summary, welch
+
+ACTIONS = "sampled"
 
 
 def side(args: list[str]) -> tuple[float, float, int]:
@@ -28,11 +33,19 @@ def side(args: list[str]) -> tuple[float, float, int]:
 
 
 def cell_values(summary_: dict) -> list[float]:
-    """A run's per-seed values: coverage (pretraining) or final return (finetuning)."""
-    return summary_["coverage"] if "coverage" in summary_ else summary_["return"]
+    """A run's per-seed values: coverage under ``ACTIONS`` (pretraining) or final return (finetuning)."""
+    if "coverage" not in summary_:
+        return summary_["return"]
+    protocols = eval_summary(summary_, 0, "episode")["protocols"]
+    if ACTIONS not in protocols:
+        sys.exit(f"an eval.json has no {ACTIONS} coverage; `discodance eval RUN` evaluates both protocols")
+    return protocols[ACTIONS]["coverage"]
 
 
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["--actions"]:
+        ACTIONS = sys.argv[2]
+        del sys.argv[1:3]
     if "--" not in sys.argv[2:-1]:
         sys.exit(__doc__)
     cut = sys.argv.index("--")

@@ -10,7 +10,7 @@ import difflib
 
 from discodance import methods
 from discodance.compat import current_name, migrate
-from discodance.config import Config, build, check_keys, defaults, flatten
+from discodance.config import GUIDE, Config, build, check_keys, defaults, flatten
 from discodance.core.errors import ConfigError
 from discodance.envs import group_of, maze_level
 from discodance.methods.base import PAPER_RULE, RELEASE_RULE
@@ -176,7 +176,7 @@ def resolve(env: str, method: str, overrides: dict | None = None) -> Config:
                                                  **flatten(overrides or {})}.items()}
     check_keys(overrides)
     values = {name: value for name, value in defaults().items()
-              if "." not in name or name.partition(".")[0] in ("guide", method)}
+              if "." not in name or name.partition(".")[0] in (GUIDE, method)}
     preset = paper_preset(method, env)
     values.update(preset)
     values.update(overrides)
