@@ -16,6 +16,8 @@
 #     sessions' partial runs (555k, 615k) had lost their checkpoints with the machine.
 #   bash results/table1-2M/run-baseline.sh smm 0:maze/s 1:maze/empty
 #     ~95 min in a later session (~20k env steps/min per run).
+#   bash results/table1-2M/run-baseline.sh metra 0:maze/y; bash results/table1-2M/run-baseline.sh metra-disco 0:maze/y
+#     METRA and METRA + guide on Y, one after the other on core 0.
 set -e
 method=$1; shift
 for pair in "$@"; do
