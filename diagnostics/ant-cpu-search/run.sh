@@ -37,6 +37,8 @@ dd-k10-b0.1-u2-e0.3-mean-800k ant/u disco-dance+cpu 800000 skills=10 entropy_coe
 metra-k10-u2      ant/u  metra+cpu   400000  skills=10 max_skills=10 update_every=2 eval_every=100000 checkpoint_every=100000
 k10-auto-u2       ant/u  diayn+cpu   400000  skills=10 max_skills=10 entropy_tuning=true entropy_coef=0.01 target_entropy=-0.5 update_every=2 eval_every=100000 checkpoint_every=100000
 dd-k10-auto-u2-e0.3-mean ant/u disco-dance+cpu 400000 skills=10 entropy_tuning=true entropy_coef=0.01 target_entropy=-0.5 update_every=2 guide.epsilon=0.3 guide.convergence_test=mean eval_every=100000 checkpoint_every=100000
+random-k10        ant/u  random      10000   skills=10 max_skills=10
+random-k10-pi     ant/pi random      10000   skills=10 max_skills=10
 mdisco-k10-u2-e0.3-mean ant/u metra-disco+cpu 400000 skills=10 update_every=2 guide.epsilon=0.3 guide.convergence_test=mean eval_every=100000 checkpoint_every=100000
 metra-k10-u2-pi   ant/pi metra+cpu   400000  skills=10 max_skills=10 update_every=2 eval_every=100000 checkpoint_every=100000
 mdisco-k10-u2-e0.3-mean-pi ant/pi metra-disco+cpu 400000 skills=10 update_every=2 guide.epsilon=0.3 guide.convergence_test=mean eval_every=100000 checkpoint_every=100000
