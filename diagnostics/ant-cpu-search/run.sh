@@ -41,7 +41,9 @@ random-k10        ant/u  random      10000   skills=10 max_skills=10
 random-k10-pi     ant/pi random      10000   skills=10 max_skills=10
 mdisco-k10-u2-e0.3-mean ant/u metra-disco+cpu 400000 skills=10 update_every=2 guide.epsilon=0.3 guide.convergence_test=mean eval_every=100000 checkpoint_every=100000
 metra-k10-u2-pi   ant/pi metra+cpu   400000  skills=10 max_skills=10 update_every=2 eval_every=100000 checkpoint_every=100000
-mdisco-k10-u2-e0.3-mean-pi ant/pi metra-disco+cpu 400000 skills=10 update_every=2 guide.epsilon=0.3 guide.convergence_test=mean eval_every=100000 checkpoint_every=100000
+# mdisco-k10-u2-e0.3-mean-pi was not run: at epsilon 0.3 METRA + guide's skills never counted as converged on U
+mdisco-k10-u2-e0.2-mean-pi ant/pi metra-disco+cpu 400000 skills=10 update_every=2 guide.epsilon=0.2 guide.convergence_test=mean eval_every=100000 checkpoint_every=100000
+lsd-k10-u2        ant/u  lsd+cpu     400000  skills=10 max_skills=10 update_every=2 eval_every=100000 checkpoint_every=100000
 k10-b0.1-u1       ant/u  diayn+cpu   300000  skills=10 max_skills=10 entropy_coef=0.1 update_every=1 eval_every=100000 checkpoint_every=100000
 k10-b0.1-u4       ant/u  diayn+cpu   600000  skills=10 max_skills=10 entropy_coef=0.1 update_every=4 eval_every=100000 checkpoint_every=100000
 dd-k10-b0.1-u4    ant/u  disco-dance+cpu 600000 skills=10 entropy_coef=0.1 update_every=4 eval_every=100000 checkpoint_every=100000
