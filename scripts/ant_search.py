@@ -3,7 +3,8 @@ the folders given and per budget, with the settings it changed from the `cpu` pr
 over its seeds of the discriminator's and the skills' accuracy (metrics.csv, the chunk at that
 budget), the sampled coverage (coverage.csv), the policy-mean coverage and the sampled one from
 its final evaluation (eval.json), its growths, whether any guide reward was paid, and its wall
-time (from the times of its files, which a fresh checkout does not keep).
+time (from the times of its files, which a fresh checkout does not keep). A run that learns
+nothing (`--method random`, the floor) has one row: its final evaluation.
 
     python scripts/ant_search.py diagnostics/ant-cpu-search [--at 300000,600000]
 """
@@ -36,34 +37,36 @@ def main() -> None:
     parser.add_argument("--at", default="300000,600000,1200000")
     args = parser.parse_args()
     budgets = [int(b) for b in args.at.split(",")]
-    print("| run | settings | env steps | disc. acc. | skill acc. | coverage (sampled) | final: sampled · policy mean "
+    print("| run | env | settings | env steps | disc. acc. | skill acc. | coverage (sampled) | final: sampled · policy mean "
           "| growths | guide term active | wall |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for config in sorted(p for folder in args.folders for p in folder.rglob("config.json")):
         run = config.parent
         values = json.loads(config.read_text())
         metrics, coverage = read_table(run / "metrics.csv"), read_table(run / "coverage.csv")
-        if not metrics:
-            continue
         final = "–"
         if (run / "eval.json").exists():
             summary = json.loads((run / "eval.json").read_text())
             protocols = summary.get("protocols", {})
             final = " · ".join(fmt(protocols.get(p, {}).get("mean"), 1) for p in ("sampled", "policy-mean"))
+        changed = describe_settings(settings_changed(values))
+        if not metrics:  # nothing learned (the random floor): its evaluation alone
+            if final != "–":
+                print(f"| {run.name} | {values['env']} | {changed} | – | – | – | – | {final} | – | – | – |")
+            continue
         growths = max(r["growths"] for r in metrics)
         guided = any(r.get("r_guide", 0) != 0 for r in metrics)  # (r_guide = -alpha w KL <= 0: active when nonzero)
         wall = "–"  # from its files' times: config.json written at the start, eval.json at the end (a
         if (run / "eval.json").exists():  # checkout loses them: the docs' table records it)
             minutes = ((run / "eval.json").stat().st_mtime - config.stat().st_mtime) / 60
             wall = f"{minutes:.0f} min" if minutes > 1 else "–"
-        changed = describe_settings(settings_changed(values))
         # a method without a discriminator (METRA) has no accuracies to show
         accuracies = ("disc_accuracy", "skill_accuracy") if "disc_accuracy" in metrics[0] else (None, None)
         for steps in budgets:
             if at(metrics, steps, "env_steps") is None:
                 continue
             disc, skill = (fmt(at(metrics, steps, c)) if c else "–" for c in accuracies)
-            print(f"| {run.name} | {changed} | {steps:,} | {disc} "
+            print(f"| {run.name} | {values['env']} | {changed} | {steps:,} | {disc} "
                   f"| {skill} | {fmt(at(coverage, steps, 'coverage'), 1)} "
                   f"| {final if steps == budgets[-1] or steps >= max(r['env_steps'] for r in metrics) else ''} "
                   f"| {growths} | {'yes' if guided else 'no'} | {wall} |")
