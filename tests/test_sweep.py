@@ -369,6 +369,27 @@ def test_the_ant_tables_name_the_cpu_preset_and_mark_its_budget(tmp_path):
     assert tables.table1(cells) is None and tables.table2(cells) is None  # no 2D-maze runs
 
 
+def test_methods_beyond_the_papers_table_get_rows_marked_as_such(tmp_path):
+    fake_run(tmp_path, "maze/y", "metra", "", [95.0, 93.0], 2_000_000)
+    fake_run(tmp_path, "maze/y", "metra-disco", "", [90.0], 2_000_000)
+    fake_run(tmp_path, "maze/y", "diayn", "", [70.0], 2_000_000)
+    fake_run(tmp_path, "maze/y", "metra", "", [50.0], 2_000_000, first_seed=5, skills=10)  # changed: not the row's
+    cpu = {"hidden_dim": 128, "batch_size": 128, "replay_size": 300_000, "eval_every": 50_000}
+    fake_run(tmp_path, "ant/pi", "metra", "cpu", [30.0, 32.0], 300_000, **cpu)
+    cells = tables.collect(tmp_path)
+    row = {line.split(" | ")[0].strip("| "): line.split(" | ") for line in tables.table1(cells).splitlines()[2:]}
+    beyond = "METRA (not in the paper's table)", "METRA + guide (not in the paper's table)"
+    assert row[beyond[0]][3:5] == ["**94.0 ± 1.4** [2]", "–"]  # Y: ours, and no paper number
+    assert row[beyond[1]][3] == "90.0 [1]" and row["DIAYN"][3:5] == ["70.0 [1]", "69.8 ± 5.4"]
+    assert set(row) - set(beyond) == {
+        "DIAYN", "SMM", "APS", "DISDAIN", "UPSIDE", "DISCO-DANCE", "DISCO-DANCE (the paper's text of the growth rule)"}
+    assert "| metra (skills=10) |" in tables.others(cells)  # changed settings stay a cell of their own
+    t1b = {line.split(" | ")[0].strip("| "): line for line in tables.table1b(cells).splitlines()[2:]}
+    assert "**31.0 ± 1.4**† [2, 300k]" in t1b["METRA (cpu preset) (not in the paper's table)"]
+    assert beyond[0] not in t1b  # no runs at the paper's preset: no row
+    assert t1b["DIAYN"].count("–") == 3  # the paper's rows stay, ours empty where not run
+
+
 def test_table_keeps_runs_with_changed_settings_out_of_the_preset_cell(tmp_path):
     fake_run(tmp_path, "maze/s", "disco-dance", "", [60.0, 62.0], 2_000_000, skills=10)  # the preset's value
     fake_run(tmp_path, "maze/s", "disco-dance", "", [80.0, 90.0], 2_000_000, first_seed=5, skills=20)

@@ -253,11 +253,32 @@ def _maze_name(maze: str) -> str:
 OLD_RULE = "paper-rule"
 
 
+def _title(method: str) -> str:
+    return paper.NAMES.get(method) or methods.get(method).title or method
+
+
+def _beyond(cells, listed, columns, variants=("",)) -> list[str]:
+    """The methods other than ``listed`` (and the random floor) with runs on ``columns`` at
+    their preset (or one of ``variants``): METRA on the 2D mazes, a user's own method. Their rows
+    are marked as beyond the paper's table, its cells empty."""
+    found = set()
+    for col, label in cells:
+        method = split_method(label.split(" ")[0])[0]  # (a caller's key may be a plain str)
+        if col in columns and method not in listed and method != "random" and any(
+                label == Label(method, v) for v in variants):
+            found.add(method)
+    return sorted(found)
+
+
+BEYOND = " (not in the paper's table)"
+
+
 def _table1_spec(cells, mean_cells):
     if not any(maze in paper.TABLE1_MAZES for maze, _ in set(cells) | set(mean_cells or {})):
         return None
     rows = {Label(m): paper.NAMES[m] for m in paper.TABLE1_METHODS}
     rows[Label("disco-dance", rule=OLD_RULE)] = paper.NAMES["disco-dance"] + " (the paper's text of the growth rule)"
+    rows.update({Label(m): _title(m) + BEYOND for m in _beyond(cells, paper.TABLE1_METHODS, paper.TABLE1_MAZES)})
     cols = {m: _maze_name(m) for m in paper.TABLE1_MAZES}
     return rows, cols, lambda r, c: paper.TABLE1.get(r.method, {}).get(c)
 
@@ -289,16 +310,21 @@ def _rendered(spec, cells, latex, mean_cells) -> str | None:
 CPU_VARIANTS = {"cpu": "cpu preset", "cpu-protocol": "CPU protocol"}
 
 
-def _ant_rows(cells, methods, names, mazes) -> dict:
+def _ant_rows(cells, listed, names, mazes, beyond_all_but=None) -> dict:
     """Each method's row at the paper's preset, and at each CPU preset where it has runs on
-    ``mazes``; uniform random actions' row at each preset where it has runs (the floor)."""
+    ``mazes``; with ``beyond_all_but``, rows of the methods neither in it nor ``listed`` where
+    they have runs, marked as not in the paper's table; uniform random actions' row at each preset
+    where it has runs (the floor)."""
     labels = {label for maze, label in cells if maze in mazes}
+    beyond = [] if beyond_all_but is None else _beyond(cells, (*listed, *beyond_all_but), mazes, ("", *CPU_VARIANTS))
     rows = {}
-    for m in methods:
-        rows[Label(m)] = names[m]
+    for m in (*listed, *beyond):
+        name, mark = (names[m], "") if m in listed else (_title(m), BEYOND)
+        if m in listed or Label(m) in labels:
+            rows[Label(m)] = name + mark
         for variant, what in CPU_VARIANTS.items():
             if Label(m, variant) in labels:
-                rows[Label(m, variant)] = f"{names[m]} ({what})"
+                rows[Label(m, variant)] = f"{name} ({what}){mark}"
     for variant, what in {"": "", **CPU_VARIANTS}.items():
         if Label("random", variant) in labels:
             rows[Label("random", variant)] = "uniform random actions" + (f" ({what})" if what else "")
@@ -308,7 +334,8 @@ def _ant_rows(cells, methods, names, mazes) -> dict:
 def _table1b_spec(cells, mean_cells):
     if not any(maze in paper.ANT_MAZES for maze, _ in cells):
         return None
-    rows = _ant_rows(cells, paper.TABLE1_METHODS, paper.NAMES, paper.ANT_MAZES)
+    # (Table 3's methods, LSD and LSD + guide, are that table's rows, not rows beyond this one's)
+    rows = _ant_rows(cells, paper.TABLE1_METHODS, paper.NAMES, paper.ANT_MAZES, beyond_all_but=paper.TABLE3_ROWS)
     cols = {m: "Ant " + m.partition("/")[2].capitalize().replace("Pi", "Π") for m in paper.ANT_MAZES}
     return rows, cols, lambda r, c: paper.TABLE1B.get(r.method, {}).get(c)
 

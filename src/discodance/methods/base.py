@@ -33,6 +33,7 @@ def require_positive_ints(settings, prefix: str, zero_allowed: tuple[str, ...] =
 
 class Method:
     name = ""
+    title = ""  # its name in tables (the paper's, e.g. "METRA"); empty: its command-line name
     summary = ("", "", "", "")  # its skills, its r_skill, its r_explore, its skill set
     objective_type = None   # its skill objective's class: ``discrete``, ``tracks_accuracy``
     Settings = None         # its own settings dataclass, or None

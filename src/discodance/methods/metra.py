@@ -34,6 +34,7 @@ def metra_skill_set(level: str) -> dict:
 
 class MetraMethod(Method):
     name = "metra"
+    title = "METRA"
     summary = ("continuous, unit vectors in R^d", "(phi(s') - phi(s))^T z, ||phi(s) - phi(s')|| <= 1", "none",
                "uniform on the sphere")
     objective_type = Metra

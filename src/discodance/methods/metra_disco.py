@@ -13,6 +13,7 @@ from discodance.objectives.metra import MetraDiscrete
 
 class MetraDisco(MetraMethod):  # (METRA's settings and their checks)
     name = "metra-disco"
+    title = "METRA + guide"
     summary = ("discrete, growing", "METRA (+ a discriminator for the apprentices)", "the guide's KL",
                "growth, guide, prioritised")
     objective_type = WithDiscriminator
