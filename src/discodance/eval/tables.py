@@ -307,7 +307,7 @@ def _rendered(spec, cells, latex, mean_cells) -> str | None:
 
 
 # The CPU-sized presets of the Ant and DMC runs (presets.VARIANTS): their rows are named as such.
-CPU_VARIANTS = {"cpu": "cpu preset", "cpu-protocol": "CPU protocol"}
+CPU_VARIANTS = {"cpu": "cpu preset"}
 
 
 def _ant_rows(cells, listed, names, mazes, beyond_all_but=None) -> dict:
