@@ -72,6 +72,11 @@ def test_evaluate_repeats_the_runs_own_evaluation(small_run):
     summary = json.loads((small_run.dir / "eval.json").read_text())
     assert result["protocols"]["sampled"]["coverage"] == pytest.approx(summary["protocols"]["sampled"]["coverage"])
     assert result["reachable"] == summary["reachable_buckets"] == 68
+    # one step from the resets reaches fewer buckets than the run's whole episodes
+    short = discodance.evaluate(small_run, episode_length=1)
+    assert 0 < max(short["coverage"]) < min(result["coverage"])
+    with pytest.raises(ConfigError, match="at least 1 step"):
+        discodance.evaluate(small_run, episode_length=0)
 
 
 @pytest.mark.slow

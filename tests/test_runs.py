@@ -215,3 +215,23 @@ def test_user_drawn_maze(tmp_path):
     # y = 1 and 3) touch bucket columns 1..8 in 2 bucket rows each (32), the two connecting
     # cells (x = 1 and 7, y = 2) 2 columns each in 2 rows (8): 40 reachable buckets
     assert summary["reachable_buckets"] == 40
+
+
+@pytest.mark.slow
+def test_eval_at_another_episode_length_goes_beside_the_run(copy, tmp_path, capsys):
+    """Runs trained at different lengths are compared under one horizon: the policy acts on for
+    T steps; with the policy mean, from the same resets, a shorter horizon is a prefix of the run's."""
+    result = (copy / "eval.json").read_bytes()
+    assert main(["eval", str(copy), "--episode-length", "20"]) == 2
+    assert "--out" in capsys.readouterr().err and (copy / "eval.json").read_bytes() == result
+    assert main(["eval", str(copy), "--episode-length", "0", "--out", str(tmp_path / "x")]) == 2
+    assert "at least 1 step" in capsys.readouterr().err
+    trained = json.loads(result)["episode_length"]  # (Bottleneck's 50)
+    for name, length in (("own", trained), ("short", 20)):
+        assert main(["eval", str(copy), "--deterministic", "--episode-length", str(length),
+                     "--out", str(tmp_path / name)]) == 0
+        assert json.loads((tmp_path / name / "eval.json").read_text())["episode_length"] == length
+    own, short = (np.load(tmp_path / name / "rollouts.npz")["positions"] for name in ("own", "short"))
+    assert own.shape[-2] == trained + 1 and short.shape[-2] == 21
+    np.testing.assert_allclose(short, own[..., :21, :], atol=1e-5)
+    assert (copy / "eval.json").read_bytes() == result

@@ -31,7 +31,8 @@ from discodance.core import rundir
 from discodance.core.errors import ConfigError
 from discodance.presets import resolve
 from discodance.training import checkpoint as ckpt
-from discodance.training.trainer import Run, Trainer, build_engine, evaluate as evaluate_state, load_state, open_run, read_config
+from discodance.training.trainer import (Run, Trainer, at_episode_length, build_engine, evaluate as evaluate_state,
+                                        load_state, open_run, read_config)
 
 PathLike = str | Path
 
@@ -279,11 +280,12 @@ def load(run: PathLike | TrainedRun, *, env: Any = None, seed: int | None = None
 
 
 def evaluate(run: PathLike | TrainedRun | Skills, *, episodes: int | None = None,
-             deterministic: bool | None = None, env: Any = None) -> dict:
+             deterministic: bool | None = None, episode_length: int | None = None, env: Any = None) -> dict:
     """A run's coverage per seed under both protocols (``docs/coverage.md``), evaluated afresh from
     its last checkpoint, as ``discodance eval`` does, without writing anything: {"coverage",
     "buckets", "reachable", "protocols": {"sampled": ..., "policy-mean": ...}}. ``episodes``:
-    rollouts per skill (default: the run's)."""
+    rollouts per skill (default: the run's); ``episode_length``: rollouts of that many steps (default:
+    the run's episode length), to compare runs trained at different lengths under one horizon."""
     if isinstance(run, Skills):
         opened = run.run
     else:
@@ -296,7 +298,11 @@ def evaluate(run: PathLike | TrainedRun | Skills, *, episodes: int | None = None
             raise ConfigError(f"episodes must be at least 1, got {episodes}")
         opened = Run(opened.dir, opened.cfg.replace(**changes).validated(), opened.env,
                      build_engine(opened.cfg.replace(**changes), opened.env))
+    if episode_length is not None and episode_length < 1:
+        raise ConfigError(f"episode_length must be at least 1 step, got {episode_length}")
     state, meta = load_state(opened)
+    if episode_length is not None and episode_length != opened.env.episode_length:
+        opened = at_episode_length(opened, episode_length)
     result = evaluate_state(opened, state, meta["chunk"])
     return {"coverage": [float(c) for c in result["coverage"]], "buckets": [int(b) for b in result["buckets"]],
             "reachable": int(result["reachable"]) if result.get("reachable") is not None else None,

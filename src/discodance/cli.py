@@ -236,7 +236,7 @@ def _print_summary(summary: dict) -> None:
 
 
 def cmd_eval(args) -> int:
-    from discodance.training.trainer import build_engine, evaluate, load_state, open_run, write_eval
+    from discodance.training.trainer import at_episode_length, build_engine, evaluate, load_state, open_run, write_eval
 
     if args.run_dir.exists() and not args.run_dir.is_dir():
         raise DiscoDanceError(f"{args.run_dir} is a file, not a run directory")
@@ -245,6 +245,8 @@ def cmd_eval(args) -> int:
         raise DiscoDanceError(f"--out {out} is a file; give a folder for its eval.json and rollouts.npz")
     if args.episodes is not None and args.episodes < 1:
         raise ConfigError(f"--episodes must be at least 1 rollout per skill, got {args.episodes}")
+    if args.episode_length is not None and args.episode_length < 1:
+        raise ConfigError(f"--episode-length must be at least 1 step, got {args.episode_length}")
     _refuse_finetuning(args.run_dir, "eval")
     rundir.writable(out)  # before the evaluation, which ends by writing there
     run = open_run(args.run_dir, lock=args.out is None, checkpoint=True)  # its own result: no training beside it
@@ -255,6 +257,9 @@ def cmd_eval(args) -> int:
             run.cfg = run.cfg.replace(**changes).validated()
             run.engine = build_engine(run.cfg, run.env)
         state, meta = load_state(run)
+        if args.episode_length is not None and args.episode_length != run.env.episode_length:
+            _refuse_own_eval_at_another_length(args, run.env.episode_length)
+            run = at_episode_length(run, args.episode_length)
         out.mkdir(parents=True, exist_ok=True)
         summary = write_eval(run, state, evaluate(run, state, meta["chunk"]), out)
     finally:
@@ -262,6 +267,13 @@ def cmd_eval(args) -> int:
     _print_summary(summary)
     print(f"wrote {out / EVAL}")
     return 0
+
+
+def _refuse_own_eval_at_another_length(args, trained: int) -> None:
+    """The run's eval.json is its result at its own horizon: another horizon's goes beside it."""
+    if args.out is None or args.out.resolve() == args.run_dir.resolve():
+        raise ConfigError(f"{args.run_dir} trained with {trained}-step episodes; its eval.json is its result at that "
+                          f"length. Give --out FOLDER for an evaluation at {args.episode_length} steps")
 
 
 def _check_out_folder(out) -> None:
@@ -467,6 +479,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("run_dir", type=Path, help="the run directory")
     p.add_argument("--episodes", type=int, help="rollouts per skill (default: the run's eval_episodes)")
     p.add_argument("--deterministic", action="store_true", help="act with the policy mean")
+    p.add_argument("--episode-length", dest="episode_length", type=int, metavar="T",
+                   help="rollouts of T steps instead of the run's episode length, to compare runs trained at "
+                        "different lengths under one horizon (needs --out)")
     p.add_argument("--out", type=Path, metavar="FOLDER",
                    help="write eval.json and rollouts.npz here instead of into the run (whose eval.json "
                         "is its result, read by `discodance table`)")

@@ -15,6 +15,7 @@ import signal
 import sys
 import time
 import zipfile
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -237,6 +238,16 @@ def load_state(run: Run):
     template = jax.eval_shape(run.engine.init, run.keys(_INIT), budgets(run.cfg))
     state, meta = ckpt.load(path, template)
     return state._replace(budget=budgets(run.cfg)), meta  # the config's: a resume may have raised it
+
+
+def at_episode_length(run: Run, length: int) -> Run:
+    """The run as evaluated with rollouts of ``length`` steps: its environment and engine rebuilt at
+    that episode length, for a state loaded with the run's own (the policy is not conditioned on time,
+    so it acts on past the length it trained at)."""
+    # (update_every only trains: capped so that a short horizon is not refused for it)
+    cfg = run.cfg.replace(episode_length=length, update_every=min(run.cfg.update_every, length)).validated()
+    env = make_env(cfg, run.dir, trusted=False)
+    return dataclasses.replace(run, cfg=cfg, env=env, engine=build_engine(cfg, env), lock=run.lock)
 
 
 def evaluate(run: Run, state, chunk: int) -> dict:
@@ -473,7 +484,7 @@ def write_eval(run: Run, state, result: dict, out: Path | None = None) -> dict:
         "mean": own["mean"], "std": own["std"],
         "n_skills": [int(n) for n in np.asarray(result["active"]).sum(-1)],
         "eval_episodes": run.cfg.eval_episodes, "deterministic": run.cfg.eval_deterministic,
-        "horizon": methods.get(run.cfg.method).eval_horizon(run.cfg),
+        "horizon": methods.get(run.cfg.method).eval_horizon(run.cfg), "episode_length": int(run.env.episode_length),
         "protocols": {name: protocol_summary(p) for name, p in result.get("protocols", {}).items()},
     }
     rundir.write_json(out / EVAL, summary)  # last: a sweep takes eval.json for "done"
