@@ -2,7 +2,8 @@
 the folders given and per budget, with the settings it changed from the `cpu` preset, the mean
 over its seeds of the discriminator's and the skills' accuracy (metrics.csv, the chunk at that
 budget), the sampled coverage (coverage.csv), the policy-mean coverage and the sampled one from
-its final evaluation (eval.json), its growths, whether any guide reward was paid, and its wall
+its final evaluation (eval.json; a run trained at another episode length also at the
+horizon of its `eval-T<n>/` folder, `discodance eval RUN --episode-length n --out RUN/eval-T<n>`), its growths, whether any guide reward was paid, and its wall
 time (from the times of its files, which a fresh checkout does not keep). A run that learns
 nothing (`--method random`, the floor) has one row: its final evaluation.
 
@@ -31,6 +32,14 @@ def fmt(value, digits=2):
     return "–" if value is None else f"{value:.{digits}f}"
 
 
+def both_protocols(path: Path) -> str:
+    """'sampled · policy mean' from an eval.json ('–' where there is none)."""
+    if not path.exists():
+        return "–"
+    protocols = json.loads(path.read_text()).get("protocols", {})
+    return " · ".join(fmt(protocols.get(p, {}).get("mean"), 1) for p in ("sampled", "policy-mean"))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("folders", nargs="+", type=Path)
@@ -44,11 +53,10 @@ def main() -> None:
         run = config.parent
         values = json.loads(config.read_text())
         metrics, coverage = read_table(run / "metrics.csv"), read_table(run / "coverage.csv")
-        final = "–"
-        if (run / "eval.json").exists():
-            summary = json.loads((run / "eval.json").read_text())
-            protocols = summary.get("protocols", {})
-            final = " · ".join(fmt(protocols.get(p, {}).get("mean"), 1) for p in ("sampled", "policy-mean"))
+        final = both_protocols(run / "eval.json")
+        for other in sorted(run.glob("eval-T*/eval.json")):  # the run evaluated at another horizon
+            length = json.loads(other.read_text()).get("episode_length")
+            final += f" (at T = {length}: {both_protocols(other)})"
         changed = describe_settings(settings_changed(values))
         if not metrics:  # nothing learned (the random floor): its evaluation alone
             if final != "–":
