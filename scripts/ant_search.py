@@ -2,10 +2,11 @@
 the folders given and per budget, with the settings it changed from the `cpu` preset, the mean
 over its seeds of the discriminator's and the skills' accuracy (metrics.csv, the chunk at that
 budget), the sampled coverage (coverage.csv), the policy-mean coverage and the sampled one from
-its final evaluation (eval.json; a run trained at another episode length also at the
-horizon of its `eval-T<n>/` folder, `discodance eval RUN --episode-length n --out RUN/eval-T<n>`), its growths, whether any guide reward was paid, and its wall
-time (from the times of its files, which a fresh checkout does not keep). A run that learns
-nothing (`--method random`, the floor) has one row: its final evaluation.
+its final evaluation (eval.json; a run trained at another episode length also at the horizon of
+its `eval-T<n>/` folder, `discodance eval RUN --episode-length n --out RUN/eval-T<n>`), its
+growths, whether any guide reward was paid, and its wall time (provenance.json's, or for older
+runs the times of its files, which a checkout does not keep). A run that learns nothing
+(`--method random`, the floor) has one row: its final evaluation.
 
     python scripts/ant_search.py diagnostics/ant-cpu-search [--at 300000,600000]
 """
@@ -30,6 +31,19 @@ def at(rows: list[dict], steps: int, column: str):
 
 def fmt(value, digits=2):
     return "–" if value is None else f"{value:.{digits}f}"
+
+
+def wall_time(run: Path) -> str:
+    """The run's wall time: its processes' `wall_s` in provenance.json, else (runs from before
+    it was recorded) the time between its config.json and eval.json, which a checkout loses."""
+    record = json.loads((run / "provenance.json").read_text()) if (run / "provenance.json").exists() else {}
+    entries = [e for e in [record.get("created"), *record.get("resumed", [])] if isinstance(e, dict)]
+    if entries and all("wall_s" in e for e in entries):
+        return f"{sum(e['wall_s'] for e in entries) / 60:.0f} min"
+    if (run / "eval.json").exists():
+        minutes = ((run / "eval.json").stat().st_mtime - (run / "config.json").stat().st_mtime) / 60
+        return f"{minutes:.0f} min" if minutes > 1 else "–"
+    return "–"
 
 
 def both_protocols(path: Path) -> str:
@@ -64,10 +78,7 @@ def main() -> None:
             continue
         growths = max(r["growths"] for r in metrics)
         guided = any(r.get("r_guide", 0) != 0 for r in metrics)  # (r_guide = -alpha w KL <= 0: active when nonzero)
-        wall = "–"  # from its files' times: config.json written at the start, eval.json at the end (a
-        if (run / "eval.json").exists():  # checkout loses them: the docs' table records it)
-            minutes = ((run / "eval.json").stat().st_mtime - config.stat().st_mtime) / 60
-            wall = f"{minutes:.0f} min" if minutes > 1 else "–"
+        wall = wall_time(run)
         # a method without a discriminator (METRA) has no accuracies to show
         accuracies = ("disc_accuracy", "skill_accuracy") if "disc_accuracy" in metrics[0] else (None, None)
         for steps in budgets:

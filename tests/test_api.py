@@ -114,6 +114,9 @@ def test_a_run_names_its_versions_machine_and_command_and_a_changed_resume_says_
     assert len(notes) == 1 and "jax 0.0.1 -> " in notes[0] and "cores: 512 -> " in notes[0]
     resumed = json.loads((copy / rundir.PROVENANCE).read_text())["resumed"]
     assert len(resumed) == 1 and resumed[0]["versions"]["jax"] != "0.0.1"
+    # each process's entry closes with its wall time and the steps it reached
+    assert made["wall_s"] > 0 and made["ended"] >= made["time"]
+    assert resumed[0]["wall_s"] > 0 and min(resumed[0]["env_steps"]) >= 3500 > max(made["env_steps"])
     # resumed again on the same machine: nothing to say
     assert main(["train", "--resume", str(copy), "--steps", "4000", "--no-progress"]) == 0
     assert "last ran with other software" not in capsys.readouterr().err

@@ -69,6 +69,13 @@ def current(argv: list[str] | None = None) -> dict:
             "python": platform.python_version(), "platform": platform.platform()}
 
 
+def ended(seconds: float, env_steps) -> dict:
+    """What a process adds to its entry when its training ends: the time, its wall seconds and
+    the env steps each seed reached."""
+    return {"ended": datetime.datetime.now().isoformat(timespec="seconds"), "wall_s": round(float(seconds), 1),
+            "env_steps": [int(s) for s in env_steps]}
+
+
 def changes(before: dict, now: dict) -> list[str]:
     """What of ``COMPARED`` differs, as 'name: before -> now'."""
     out = []

@@ -185,6 +185,24 @@ def record_resume(run: Run) -> list[str]:
     return provenance.changes(last, now)
 
 
+def record_end(run: Run, seconds: float, env_steps) -> None:
+    """Close this process's entry of provenance.json (the start, or the last resume) with when it
+    ended, its wall time and the env steps reached: a run's time survives a copy of its files."""
+    path = run.dir / rundir.PROVENANCE
+    try:
+        record = rundir.read_json(path) if path.exists() else None
+    except RunFileError:
+        return  # (a damaged record: the next resume replaces it)
+    if not isinstance(record, dict):
+        return
+    resumed = record.get("resumed") if isinstance(record.get("resumed"), list) else []
+    entry = resumed[-1] if resumed and isinstance(resumed[-1], dict) else record.get("created")
+    if not isinstance(entry, dict):
+        return
+    entry.update(provenance.ended(seconds, env_steps))
+    rundir.write_json(path, record)
+
+
 # The checkpoint format: 2 records what wrote it (``writer``); 1 (no ``format`` in its metadata) did not.
 CHECKPOINT_FORMAT = 2
 # Settings that say how long a run is, how it is evaluated and kept, not what its state holds: a
@@ -292,6 +310,7 @@ class Trainer:
         self._last_eval = (None, None)  # (chunk, result) of the last evaluation
         self.restarted = False  # a resume that found no checkpoint and began again at step 0
         self.provenance_changed: list[str] = []  # a resume's versions or machine that differ from the last
+        self.began = time.monotonic()  # this process's part of the run, for provenance.json
 
     @classmethod
     def start(cls, cfg: Config, run_dir, env=None) -> "Trainer":
@@ -389,7 +408,9 @@ class Trainer:
                     raise KeyboardInterrupt
             if self.saved_chunk != self.chunk:  # every run ends with a checkpoint, so it can be extended
                 self.save()
-            return self.final_evaluation()
+            summary = self.final_evaluation()
+            record_end(self.run, time.monotonic() - self.began, self.env_steps)
+            return summary
         except KeyboardInterrupt:
             raise RunInterrupted(f"interrupted: {self.saved()}") from None
         except OSError as err:
