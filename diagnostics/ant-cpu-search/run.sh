@@ -50,6 +50,8 @@ dd-k10-b0.1-u4    ant/u  disco-dance+cpu 600000 skills=10 entropy_coef=0.1 updat
 k20-b0.1-u4       ant/u  diayn+cpu   600000  skills=20 max_skills=20 entropy_coef=0.1 update_every=4 eval_every=100000 checkpoint_every=100000
 k10-b0.1-u2-t200  ant/u  diayn+cpu   400000  skills=10 max_skills=10 entropy_coef=0.1 update_every=2 episode_length=200 eval_every=100000 checkpoint_every=100000
 lsd-k10-auto-u2   ant/u  lsd+cpu     400000  skills=10 max_skills=10 entropy_tuning=true entropy_coef=0.01 target_entropy=-0.5 update_every=2 eval_every=100000 checkpoint_every=100000
-dd-k10-b0.1-u2-e0.3-mean-t200 ant/u disco-dance+cpu 400000 skills=10 entropy_coef=0.1 update_every=2 episode_length=200 guide.epsilon=0.3 guide.convergence_test=mean eval_every=100000 checkpoint_every=100000
+# dd-k10-b0.1-u2-e0.3-mean-t200 was not run: T = 200 did not help DIAYN (k10-b0.1-u2-t200)
+# dd-k10-b0.1-u2-e0.3-mean-t200 ant/u disco-dance+cpu 400000 skills=10 entropy_coef=0.1 update_every=2 episode_length=200 guide.epsilon=0.3 guide.convergence_test=mean eval_every=100000 checkpoint_every=100000
 k10-b0.03-u2      ant/u  diayn+cpu   300000  skills=10 max_skills=10 entropy_coef=0.03 update_every=2 eval_every=100000 checkpoint_every=100000
+k20-b0.1-u2       ant/u  diayn+cpu   300000  skills=20 max_skills=20 entropy_coef=0.1 update_every=2 eval_every=100000 checkpoint_every=100000
 CELLS
