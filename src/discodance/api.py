@@ -298,8 +298,6 @@ def evaluate(run: PathLike | TrainedRun | Skills, *, episodes: int | None = None
             raise ConfigError(f"episodes must be at least 1, got {episodes}")
         opened = Run(opened.dir, opened.cfg.replace(**changes).validated(), opened.env,
                      build_engine(opened.cfg.replace(**changes), opened.env))
-    if episode_length is not None and episode_length < 1:
-        raise ConfigError(f"episode_length must be at least 1 step, got {episode_length}")
     state, meta = load_state(opened)
     if episode_length is not None and episode_length != opened.env.episode_length:
         opened = at_episode_length(opened, episode_length)

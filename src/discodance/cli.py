@@ -245,8 +245,6 @@ def cmd_eval(args) -> int:
         raise DiscoDanceError(f"--out {out} is a file; give a folder for its eval.json and rollouts.npz")
     if args.episodes is not None and args.episodes < 1:
         raise ConfigError(f"--episodes must be at least 1 rollout per skill, got {args.episodes}")
-    if args.episode_length is not None and args.episode_length < 1:
-        raise ConfigError(f"--episode-length must be at least 1 step, got {args.episode_length}")
     _refuse_finetuning(args.run_dir, "eval")
     rundir.writable(out)  # before the evaluation, which ends by writing there
     run = open_run(args.run_dir, lock=args.out is None, checkpoint=True)  # its own result: no training beside it

@@ -8,6 +8,7 @@ so a run resumed from a checkpoint continues exactly as if it had never stopped.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -15,7 +16,6 @@ import signal
 import sys
 import time
 import zipfile
-import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -167,20 +167,29 @@ def new_run(cfg: Config, run_dir: str | Path, again: bool = False, env=None) -> 
     return Run(dir=run_dir, cfg=cfg, env=env, engine=engine, lock=held)
 
 
+def _provenance(path: Path) -> tuple[dict | None, list, dict | None]:
+    """provenance.json's record (None where missing or damaged), its resumes, and its last entry:
+    the last resume, else the start."""
+    try:
+        record = rundir.read_json(path) if path.exists() else None
+    except RunFileError:
+        record = None
+    if not isinstance(record, dict):
+        return None, [], None
+    resumed = record.get("resumed") if isinstance(record.get("resumed"), list) else []
+    last = resumed[-1] if resumed and isinstance(resumed[-1], dict) else record.get("created")
+    return record, resumed, last if isinstance(last, dict) else None
+
+
 def record_resume(run: Run) -> list[str]:
     """Add this process to the run's provenance.json; what changed since the run last ran (its
     versions, machine), empty where nothing did or the run predates the file."""
     path = run.dir / rundir.PROVENANCE
     now = provenance.current()
-    try:
-        record = rundir.read_json(path) if path.exists() else None
-    except RunFileError:
-        record = None  # (a damaged record is replaced: it holds no result)
-    if not isinstance(record, dict) or not isinstance(record.get("created"), dict):
-        rundir.write_json(path, {"created": None, "resumed": [now]})
+    record, resumed, last = _provenance(path)
+    if record is None or not isinstance(record.get("created"), dict):
+        rundir.write_json(path, {"created": None, "resumed": [now]})  # (a damaged record holds no result)
         return []
-    resumed = record.get("resumed") if isinstance(record.get("resumed"), list) else []
-    last = resumed[-1] if resumed and isinstance(resumed[-1], dict) else record["created"]
     rundir.write_json(path, {**record, "resumed": resumed + [now]})
     return provenance.changes(last, now)
 
@@ -189,18 +198,10 @@ def record_end(run: Run, seconds: float, env_steps) -> None:
     """Close this process's entry of provenance.json (the start, or the last resume) with when it
     ended, its wall time and the env steps reached: a run's time survives a copy of its files."""
     path = run.dir / rundir.PROVENANCE
-    try:
-        record = rundir.read_json(path) if path.exists() else None
-    except RunFileError:
-        return  # (a damaged record: the next resume replaces it)
-    if not isinstance(record, dict):
-        return
-    resumed = record.get("resumed") if isinstance(record.get("resumed"), list) else []
-    entry = resumed[-1] if resumed and isinstance(resumed[-1], dict) else record.get("created")
-    if not isinstance(entry, dict):
-        return
-    entry.update(provenance.ended(seconds, env_steps))
-    rundir.write_json(path, record)
+    record, _, last = _provenance(path)
+    if last is not None:  # (a missing or damaged record: the next resume replaces it)
+        last.update(provenance.ended(seconds, env_steps))
+        rundir.write_json(path, record)
 
 
 # The checkpoint format: 2 records what wrote it (``writer``); 1 (no ``format`` in its metadata) did not.
@@ -262,10 +263,12 @@ def at_episode_length(run: Run, length: int) -> Run:
     """The run as evaluated with rollouts of ``length`` steps: its environment and engine rebuilt at
     that episode length, for a state loaded with the run's own (the policy is not conditioned on time,
     so it acts on past the length it trained at)."""
+    if length < 1:  # (0 would mean the environment's own length)
+        raise ConfigError(f"episode_length must be at least 1 step, got {length}")
     # (update_every only trains: capped so that a short horizon is not refused for it)
     cfg = run.cfg.replace(episode_length=length, update_every=min(run.cfg.update_every, length)).validated()
     env = make_env(cfg, run.dir, trusted=False)
-    return dataclasses.replace(run, cfg=cfg, env=env, engine=build_engine(cfg, env), lock=run.lock)
+    return dataclasses.replace(run, cfg=cfg, env=env, engine=build_engine(cfg, env))
 
 
 def evaluate(run: Run, state, chunk: int) -> dict:
